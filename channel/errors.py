@@ -1,0 +1,25 @@
+"""Typed errors of the channel package."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class ChannelParameterError(ValueError):
+    """One or more channel parameters are invalid.
+
+    Parameters
+    ----------
+    problems : iterable of (key, message)
+        Every problem found, each naming the parameter (relative key, e.g. ``"k_factor"``) and
+        what was expected. Callers that know where the parameters came from (a scenario file)
+        prefix the keys with their dotted path.
+    """
+
+    def __init__(self, problems: Iterable[tuple[str, str]]) -> None:
+        self.problems: list[tuple[str, str]] = list(problems)
+        super().__init__("; ".join(f"{key}: {msg}" for key, msg in self.problems))
+
+
+class UnknownModelError(ChannelParameterError):
+    """A model name is neither registered nor an importable ``"package.module:Class"``."""

@@ -1,0 +1,51 @@
+"""The public Python API behind the CLI: load, validate, run and describe."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from channel import registry
+from cosim.run import RunResult, run_scenario
+from cosim.scenario import Scenario, load_scenario
+
+__all__ = ["RunResult", "Scenario", "describe_channels", "load_scenario", "run"]
+
+
+def run(
+    scenario: Scenario, out_dir: str | Path, *, force: bool = False, progress: bool = False
+) -> RunResult:
+    """Simulate ``scenario`` and write its results to ``out_dir`` atomically.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (see :func:`load_scenario`).
+    out_dir : str or Path
+        Results directory; refused if it already holds results unless ``force``.
+    force : bool
+        Replace existing results.
+    progress : bool
+        Show a progress bar (on a terminal).
+    """
+    return run_scenario(scenario, Path(out_dir), force=force, progress=progress)
+
+
+def describe_channels() -> str:
+    """Text listing every registered channel model per stage with its parameters."""
+    lines: list[str] = []
+    for stage in registry.STAGES:
+        lines.append(f"[{stage}]")
+        for name in registry.available(stage):
+            cls = registry.resolve(stage, name)
+            summary = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
+            lines.append(f"  {name}: {summary}")
+            for param, (tp, default, doc) in registry.parameters(stage, name).items():
+                shown = "required" if default is dataclasses.MISSING else f"default {default!r}"
+                type_name = getattr(tp, "__name__", str(tp))
+                lines.append(f"      {param} ({type_name}, {shown}): {doc}")
+        lines.append("")
+    lines.append(
+        'Plug-ins: name any class satisfying the stage\'s Protocol as "package.module:Class".'
+    )
+    return "\n".join(lines)

@@ -1,0 +1,98 @@
+"""The ``cosim`` command: parses arguments, calls the public API, maps typed errors to exit codes.
+
+Exit codes: 0 success, 2 bad input (scenario, override, output directory, model file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from cosim.errors import CosimError, ScenarioError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="cosim", description="Co-simulation of connected vehicles, 802.11p and awareness."
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a scenario and write its results")
+    run.add_argument("scenario", type=Path, help="scenario TOML file")
+    run.add_argument("--out", type=Path, help="results directory (default results/<name>/)")
+    run.add_argument("--seed", type=int, help="override scenario.seed")
+    add_set_option(run)
+    run.add_argument("--force", action="store_true", help="replace existing results in --out")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    validate = sub.add_parser("validate", help="check a scenario file without running it")
+    validate.add_argument("scenario", type=Path)
+    add_set_option(validate)
+
+    sub.add_parser("channels", help="list the registered channel models and their parameters")
+    return parser
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """``--set key=value`` (repeatable)."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, e.g. --set channel.k_factor=0 (repeatable)",
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``cosim`` console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return dispatch(args)
+    except ScenarioError as exc:
+        for problem in exc.problems:
+            print(f"error: {exc.source}: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except CosimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def dispatch(args: argparse.Namespace) -> int:
+    """Run the chosen sub-command."""
+    from cosim import api
+
+    if args.command == "channels":
+        print(api.describe_channels())
+        return EXIT_OK
+    overrides = list(args.overrides)
+    if getattr(args, "seed", None) is not None:
+        overrides.append(f"scenario.seed={args.seed}")
+    scenario = api.load_scenario(args.scenario, overrides)
+    if args.command == "validate":
+        print(f"{args.scenario}: valid ({scenario.name}, seed {scenario.scenario.seed})")
+        return EXIT_OK
+    out = args.out if args.out is not None else Path("results") / scenario.name
+    show_progress = not args.no_progress and sys.stderr.isatty()
+    result = api.run(scenario, out, force=args.force, progress=show_progress)
+    print(result.report())
+    print(f"results written to {out}")
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,184 @@
+"""The discrete-event core: one SimPy environment drives motion, sensing and the radio.
+
+Processes of a run (all in one :class:`simpy.Environment`, time in seconds):
+
+- **motion** — steps the world's kinematics every ``mobility.motion_step_s``;
+- **sampling**, one per vehicle — at ``traffic.sample_rate_hz`` with a random phase per vehicle
+  (vehicles' clocks are not synchronised), records the vehicle's sensor sample and hands one
+  frame carrying it to the vehicle's 802.11p station;
+- the **medium** and **stations** (:mod:`cosim.net`) — contention, airtime, the channel, and
+  delivery of each decoded frame to the receivers' consumers at its arrival time.
+
+A consumer is any callable ``consumer(frame, receiver_index, rx_time_s)``; the awareness layer
+plugs its filters in there. Nothing outside the medium decides whether or when a frame arrives.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import simpy
+from numpy.typing import NDArray
+
+from agents.sensing import SensorNoise, VehicleSensor
+from agents.worlds.base import World
+from cosim.net.frames import Frame, FrameLog
+from cosim.net.medium import Medium
+from cosim.net.station import Station
+from cosim.recorders import Sample, SampleRecorder
+from cosim.scenario import Scenario
+from cosim.seeds import Purpose, Streams
+from cosim.worlds import build_world
+
+logger = logging.getLogger(__name__)
+
+Consumer = Callable[[Frame, int, float], None]
+
+
+class Simulation:
+    """One run of a scenario: builds the world, the radio and the processes.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    world : World, optional
+        Use this world instead of building one from ``scenario.mobility`` (e.g. a replayed
+        trace, to measure the network alone).
+    """
+
+    def __init__(self, scenario: Scenario, world: World | None = None) -> None:
+        self.scenario = scenario
+        self.streams = Streams(scenario.scenario.seed)
+        self.env = simpy.Environment()
+        self.world: World = world if world is not None else build_world(scenario)
+        self.names = tuple(self.world.names)
+        n = len(self.names)
+        radio = scenario.radio
+        path_loss, fading, reception = scenario.channel.models()
+        self.path_loss = path_loss
+        self.reception = reception
+        self.log = FrameLog()
+        self.consumers: list[Consumer] = []
+        self.medium = Medium(
+            self.env,
+            self.world.positions_m,
+            path_loss,
+            fading,
+            reception,
+            freq_hz=radio.frequency_hz,
+            tx_power_dbm=np.full(n, radio.tx_power_dbm),
+            link_rngs=self.streams.generators(Purpose.LINK_FADING, n),
+            decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
+            ed_threshold_dbm=radio.ed_threshold_dbm,
+            cutoff_dbm=radio.cutoff_dbm,
+            log=self.log,
+            on_deliver=self._deliver,
+        )
+        self.stations = [
+            Station(
+                self.env,
+                self.medium,
+                i,
+                radio.access_category,
+                radio.data_rate_mbps,
+                rng=self.streams.generator(Purpose.MAC_BACKOFF, i),
+                queue_limit=radio.queue_limit,
+            )
+            for i in range(n)
+        ]
+        sensing = scenario.sensing
+        noise = SensorNoise(
+            position_std_m=sensing.position_noise_m,
+            steering_std_rad=sensing.steering_noise_rad,
+            power_std_w=sensing.power_noise_w,
+            power_mode=sensing.power_mode,
+        )
+        self.sensors = [
+            VehicleSensor(self.world, i, noise, self.streams.generator(Purpose.SENSOR, i))
+            for i in range(n)
+        ]
+        self.samples = SampleRecorder(n)
+        self.frame_bytes = scenario.traffic.frame_bytes
+        self.period_s = 1.0 / scenario.traffic.sample_rate_hz
+        self.env.process(self._motion(scenario.mobility.motion_step_s))
+        for i in range(n):
+            phase_s = float(
+                self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s)
+            )
+            self.env.process(self._sampling(i, phase_s))
+
+    def add_consumer(self, consumer: Consumer) -> None:
+        """Call ``consumer(frame, receiver, rx_time_s)`` for every delivered frame."""
+        self.consumers.append(consumer)
+
+    def _deliver(self, frame: Frame, receiver: int, rx_time_s: float) -> None:
+        for consumer in self.consumers:
+            consumer(frame, receiver, rx_time_s)
+
+    def _motion(self, dt_s: float) -> Any:
+        step = 0
+        start_s = self.env.now
+        while True:
+            step += 1
+            # absolute times, so float error does not accumulate over many steps
+            yield self.env.timeout(start_s + step * dt_s - self.env.now)
+            self.world.step(dt_s)
+
+    def _sampling(self, vehicle: int, phase_s: float) -> Any:
+        sensor = self.sensors[vehicle]
+        station = self.stations[vehicle]
+        k = 0
+        while True:
+            due_s = phase_s + k * self.period_s
+            yield self.env.timeout(max(0.0, due_s - self.env.now))
+            obs = sensor.sample()
+            state = self.world.state_of(vehicle)
+            observation = np.array(obs[:4])
+            sample = Sample(vehicle, k, self.env.now, observation, obs.abnormal)
+            self.samples.append(sample, state)
+            station.send(self.frame_bytes, sample)
+            k += 1
+
+    def run(
+        self, until_s: float | None = None, progress: Callable[[float], None] | None = None
+    ) -> None:
+        """Run to ``until_s`` (default: the scenario's duration).
+
+        Parameters
+        ----------
+        until_s : float, optional
+            Simulated end time (s).
+        progress : callable, optional
+            Called with the simulated time reached after each chunk (about 1 % of the run).
+        """
+        end_s = self.scenario.scenario.duration_s if until_s is None else until_s
+        if progress is None:
+            self.env.run(until=end_s)
+            return
+        chunks = 100
+        for c in range(1, chunks + 1):
+            target = end_s * c / chunks
+            if target > self.env.now:
+                self.env.run(until=target)
+            progress(self.env.now)
+
+    def mean_rx_power_dbm(self, distance_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Mean received power without fading at ``distance_m`` (dBm), for plots."""
+        d = np.maximum(np.asarray(distance_m, dtype=float), 1e-3)
+        gain = self.path_loss.gain_db(d, self.scenario.radio.frequency_hz)
+        return self.scenario.radio.tx_power_dbm + np.asarray(gain, dtype=float)
+
+    @property
+    def sensitivity_dbm(self) -> float:
+        """The reception model's sync threshold at the scenario's rate (dBm)."""
+        return float(self.reception.sync_threshold_dbm(self.scenario.radio.data_rate_mbps))
+
+
+def finite_or_none(value: float) -> float | None:
+    """JSON-friendly: NaN/inf become ``None``."""
+    return value if math.isfinite(value) else None

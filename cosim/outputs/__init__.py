@@ -1,0 +1,1 @@
+"""What a run writes: atomic files, tables, summary.json and plots."""

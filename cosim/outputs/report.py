@@ -1,0 +1,46 @@
+"""The plain-text table printed at the end of ``cosim run``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+
+def format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Left-aligned columns separated by two spaces, with a rule under the header."""
+    widths = [
+        max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)
+    ]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines.extend("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows)
+    return "\n".join(lines)
+
+
+def ms(value: float | None) -> str:
+    """Seconds as milliseconds text, or a dash."""
+    return "-" if value is None else f"{value * 1e3:.3f}"
+
+
+def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
+    """Links (loss, delay) of a run's summary as a table."""
+    rows = []
+    for link in summary["links"]:
+        delay = link["delay_s"] or {}
+        rows.append(
+            [
+                f"{link['sender']} -> {link['receiver']}",
+                str(link["frames_sent"]),
+                str(link["frames_received"]),
+                f"{link['packet_loss_ratio']:.4f}",
+                ms(delay.get("mean")),
+                ms(delay.get("p99")),
+                ms(delay.get("max")),
+            ]
+        )
+    header = ["link", "sent", "received", "loss ratio", "delay mean ms", "p99 ms", "max ms"]
+    title = (
+        f"{summary['scenario']} (seed {summary['seed']}): {summary['duration_s']:g} s simulated "
+        f"in {wall_s:.2f} s wall"
+    )
+    return f"{title}\n{format_table(header, rows)}"

@@ -1,0 +1,86 @@
+"""Write one run's results: resolved scenario, traces, frame log, summary.json and plots."""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import tomli_w
+
+from cosim.outputs.atomic import atomic_write_text
+from cosim.outputs.link_stats import link_summary
+from cosim.outputs.plots import plot_communication
+from cosim.outputs.tables import write_csv
+
+if TYPE_CHECKING:
+    from cosim.kernel import Simulation
+
+logger = logging.getLogger(__name__)
+
+
+def drop_none(table: Any) -> Any:
+    """Remove ``None`` values (TOML has no null) from nested tables."""
+    if isinstance(table, Mapping):
+        return {k: drop_none(v) for k, v in table.items() if v is not None}
+    if isinstance(table, list):
+        return [drop_none(v) for v in table]
+    return table
+
+
+def build_summary(sim: Simulation) -> dict[str, Any]:
+    """The run's ``summary.json`` content (deterministic: no wall-clock values)."""
+    scenario = sim.scenario
+    samples = sim.samples.columns()
+    per_vehicle = [int((samples["vehicle"] == i).sum()) for i in range(len(sim.names))]
+    return {
+        "scenario": scenario.name,
+        "seed": scenario.scenario.seed,
+        "duration_s": scenario.scenario.duration_s,
+        "vehicles": list(sim.names),
+        "data_rate_mbps": scenario.radio.data_rate_mbps,
+        "frame_bytes": scenario.traffic.frame_bytes,
+        "sensitivity_dbm": sim.sensitivity_dbm,
+        "samples_per_vehicle": dict(zip(sim.names, per_vehicle, strict=True)),
+        "stations": [
+            {
+                "name": name,
+                "queued": st.counters.queued,
+                "dropped_queue_full": st.counters.dropped,
+                "transmitted": st.counters.transmitted,
+            }
+            for name, st in zip(sim.names, sim.stations, strict=True)
+        ],
+        "links": link_summary(sim.log.receptions(), sim.names),
+    }
+
+
+def dumps_json(data: Any) -> str:
+    """Canonical JSON text (sorted keys, fixed indentation, trailing newline)."""
+    return json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
+def write_run(sim: Simulation, out_dir: Path, summary: Mapping[str, Any]) -> None:
+    """Write every output of a finished run into ``out_dir`` (a staging directory)."""
+    atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
+    write_csv(out_dir / "samples.csv", with_names(sim.samples.columns(), sim.names, "vehicle"))
+    receptions = sim.log.receptions()
+    write_csv(out_dir / "frames.csv", receptions)
+    write_csv(out_dir / "transmissions.csv", sim.log.frames())
+    atomic_write_text(out_dir / "summary.json", dumps_json(summary))
+    plot_communication(receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir)
+    logger.info("wrote results to %s", out_dir)
+
+
+def with_names(columns: Mapping[str, Any], names: tuple[str, ...], key: str) -> dict[str, Any]:
+    """Columns with a ``name`` column after the index column ``key``."""
+    import numpy as np
+
+    out: dict[str, Any] = {}
+    for col, values in columns.items():
+        out[col] = values
+        if col == key:
+            out["name"] = np.asarray([names[int(i)] for i in values], dtype=object)
+    return out

@@ -1,0 +1,335 @@
+"""Scenario files: the TOML schema, validation with dotted paths, and the frozen :class:`Scenario`.
+
+``load_scenario(path, overrides)`` reads a file, applies ``--set`` overrides, validates every
+table (collecting all problems) and returns a :class:`Scenario` with defaults resolved. Any
+problem raises :class:`cosim.errors.ScenarioError` naming the file and the dotted key.
+"""
+
+from __future__ import annotations
+
+import itertools
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from channel.rates import RATES_MBPS
+from cosim.channel_config import ChannelConfig, build_channel_config
+from cosim.errors import Problem, ScenarioError
+from cosim.overrides import apply_overrides
+from cosim.schema import build_section, to_table, unknown_key
+
+ACCESS_CATEGORIES = ("AC_BK", "AC_BE", "AC_VI", "AC_VO")
+
+
+def meta(doc: str, **rules: Any) -> dict[str, Any]:
+    """Field metadata: a one-line doc (with unit) and validation rules."""
+    return {"doc": doc, **rules}
+
+
+@dataclass(frozen=True)
+class ScenarioSection:
+    """``[scenario]``: identity, seed and length of the run."""
+
+    name: str = field(default="", metadata=meta("run name (default: the file's stem)"))
+    description: str = field(default="", metadata=meta("free text"))
+    seed: int = field(default=1, metadata=meta("root seed of numpy.random.SeedSequence", min=0))
+    duration_s: float = field(
+        default=200.0, metadata=meta("simulated time (s)", gt=0.0, max=86_400.0)
+    )
+
+
+@dataclass(frozen=True)
+class RadioSection:
+    """``[radio]``: 802.11p transmitter and MAC settings shared by every vehicle."""
+
+    data_rate_mbps: float = field(
+        default=18.0, metadata=meta("802.11p data rate at 10 MHz (Mbps)", choices=RATES_MBPS)
+    )
+    tx_power_dbm: float = field(
+        default=20.0, metadata=meta("transmit power (dBm)", min=-30.0, max=44.8)
+    )
+    frequency_hz: float = field(
+        default=5.9e9, metadata=meta("carrier frequency (Hz)", min=1e8, max=1e11)
+    )
+    access_category: str = field(
+        default="AC_VO", metadata=meta("EDCA access category", choices=ACCESS_CATEGORIES)
+    )
+    ed_threshold_dbm: float = field(
+        default=-65.0, metadata=meta("energy-detection carrier-sense threshold (dBm)", max=0.0)
+    )
+    cutoff_dbm: float = field(
+        default=-110.0,
+        metadata=meta("mean power below which a station is neither receiver nor interferer (dBm)"),
+    )
+    queue_limit: int = field(default=16, metadata=meta("frames a station's queue holds", min=1))
+    ideal: bool = field(
+        default=False,
+        metadata=meta(
+            "ideal link: every frame arrives after airtime + d/c, no loss, no contention"
+        ),
+    )
+
+
+@dataclass(frozen=True)
+class TrafficSection:
+    """``[traffic]``: what each vehicle sends, and how often."""
+
+    sample_rate_hz: float = field(
+        default=10.0, metadata=meta("sensor sampling and beacon rate (Hz)", gt=0.0, max=1000.0)
+    )
+    payload_bytes: int = field(
+        default=12, metadata=meta("payload: position 4 + steering 2 + power 2 + time 4 (B)", min=0)
+    )
+    header_bytes: int = field(
+        default=62, metadata=meta("UDP 8 + IPv4 20 + MAC 28 + LLC 6 (B)", min=0, max=2304)
+    )
+
+    @property
+    def frame_bytes(self) -> int:
+        """Bytes on air per frame."""
+        return self.payload_bytes + self.header_bytes
+
+
+@dataclass(frozen=True)
+class SensingSection:
+    """``[sensing]``: Gaussian sensor noise (standard deviations)."""
+
+    position_noise_m: float = field(default=0.02, metadata=meta("odometry x, y noise (m)", min=0.0))
+    steering_noise_rad: float = field(
+        default=0.002, metadata=meta("steering-angle noise (rad)", min=0.0)
+    )
+    power_noise_w: float = field(default=10.0, metadata=meta("rotor-power noise (W)", min=0.0))
+    power_mode: str = field(
+        default="signed",
+        metadata=meta(
+            "signed (negative while braking) | traction (clipped at 0)",
+            choices=("signed", "traction"),
+        ),
+    )
+
+
+@dataclass(frozen=True)
+class TrackSection:
+    """``[mobility.track]``: the closed rounded-rectangle loop."""
+
+    length_m: float = field(default=38.0, metadata=meta("outer extent along x (m)", gt=0.0))
+    width_m: float = field(default=33.0, metadata=meta("outer extent along y (m)", gt=0.0))
+    corner_radius_m: float = field(default=3.5, metadata=meta("corner radius (m)", gt=0.0))
+
+
+@dataclass(frozen=True)
+class LeaderSection:
+    """``[mobility.leader]``."""
+
+    cruise_speed_mps: float = field(
+        default=1.7, metadata=meta("lane-following speed (m/s)", gt=0.0, max=20.0)
+    )
+
+
+@dataclass(frozen=True)
+class FollowerSection:
+    """``[mobility.follower]``: IDM car following, or a scripted speed profile."""
+
+    initial_gap_m: float = field(
+        default=6.0, metadata=meta("bumper-to-bumper gap at start, along the path (m)", gt=0.0)
+    )
+    time_headway_s: float = field(
+        default=1.5, metadata=meta("IDM desired time headway (s)", gt=0.0)
+    )
+    min_gap_m: float = field(default=2.0, metadata=meta("IDM jam distance (m)", gt=0.0))
+    speed_profile: tuple[tuple[float, float], ...] = field(
+        default=(),
+        metadata=meta("[[time_s, speed_mps], ...] replacing IDM (the distance study); [] = IDM"),
+    )
+
+
+@dataclass(frozen=True)
+class PedestrianSection:
+    """``[mobility.pedestrian]``: a pedestrian crossing in front of the leader."""
+
+    enabled: bool = field(default=False, metadata=meta("whether the pedestrian appears"))
+    time_s: float = field(default=100.0, metadata=meta("when it steps onto the track (s)", min=0.0))
+    ahead_m: float = field(
+        default=8.0, metadata=meta("where: distance ahead of the leader along the path (m)", gt=0.0)
+    )
+    crossing_duration_s: float = field(
+        default=6.0, metadata=meta("how long it stays on the track (s)", gt=0.0)
+    )
+
+
+@dataclass(frozen=True)
+class ParkedSection:
+    """``[mobility.parked]``: vehicles at fixed positions (link-budget studies)."""
+
+    layout: str = field(
+        default="pair", metadata=meta("pair | line | road", choices=("pair", "line", "road"))
+    )
+    distance_m: float = field(
+        default=20.0, metadata=meta("pair: distance between the two (m)", gt=0.0)
+    )
+    count: int = field(default=2, metadata=meta("line/road: number of vehicles", min=2, max=5000))
+    length_m: float = field(
+        default=100.0, metadata=meta("line: length they are spread over (m)", gt=0.0)
+    )
+    spacing_m: float = field(
+        default=20.0, metadata=meta("road: distance between neighbours (m)", gt=0.0)
+    )
+
+
+@dataclass(frozen=True)
+class MobilitySection:
+    """``[mobility]``: how vehicles move."""
+
+    kind: str = field(
+        default="track", metadata=meta("track | road | parked", choices=("track", "road", "parked"))
+    )
+    motion_step_s: float = field(
+        default=0.02, metadata=meta("kinematics integration step (s)", gt=0.0, max=0.1)
+    )
+    followers: int = field(
+        default=1, metadata=meta("track/road: vehicles behind the leader", min=0)
+    )
+    road_length_m: float = field(
+        default=2000.0, metadata=meta("road: length of the straight road (m)", gt=0.0)
+    )
+    track: TrackSection = field(default_factory=TrackSection)
+    leader: LeaderSection = field(default_factory=LeaderSection)
+    follower: FollowerSection = field(default_factory=FollowerSection)
+    pedestrian: PedestrianSection = field(default_factory=PedestrianSection)
+    parked: ParkedSection = field(default_factory=ParkedSection)
+
+
+SECTIONS: dict[str, type] = {
+    "scenario": ScenarioSection,
+    "radio": RadioSection,
+    "traffic": TrafficSection,
+    "sensing": SensingSection,
+    "mobility": MobilitySection,
+}
+KNOWN_TABLES = (*SECTIONS, "channel")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario with every default resolved. Immutable."""
+
+    source: str
+    scenario: ScenarioSection
+    radio: RadioSection
+    traffic: TrafficSection
+    sensing: SensingSection
+    mobility: MobilitySection
+    channel: ChannelConfig
+
+    @property
+    def name(self) -> str:
+        """The run's name."""
+        return self.scenario.name
+
+    def to_table(self) -> dict[str, Any]:
+        """Nested plain data of the resolved scenario (TOML/JSON-writable)."""
+        out: dict[str, Any] = {name: to_table(getattr(self, name)) for name in SECTIONS}
+        out["channel"] = self.channel.to_table()
+        return out
+
+
+def validate_table(table: Mapping[str, Any], source: str, default_name: str = "") -> Scenario:
+    """Validate raw tables; raise :class:`ScenarioError` listing every problem."""
+    problems: list[Problem] = []
+    for key, value in table.items():
+        if key not in KNOWN_TABLES:
+            problems.append(unknown_key("", key, KNOWN_TABLES))
+        elif not isinstance(value, Mapping):
+            problems.append(Problem(key, f"expected a table [{key}], got {value!r}"))
+    sections: dict[str, Any] = {}
+    for name, cls in SECTIONS.items():
+        raw = table.get(name, {})
+        sections[name] = build_section(cls, raw if isinstance(raw, Mapping) else {}, name, problems)
+    raw_channel = table.get("channel", {})
+    channel = build_channel_config(
+        raw_channel if isinstance(raw_channel, Mapping) else {}, "channel", problems
+    )
+    problems.extend(cross_checks(sections))
+    if problems:
+        raise ScenarioError(source, problems)
+    if not sections["scenario"].name:
+        sections["scenario"] = ScenarioSection(
+            **{**to_table(sections["scenario"]), "name": default_name or "scenario"}
+        )
+    return Scenario(source=source, channel=channel, **sections)
+
+
+def cross_checks(sections: Mapping[str, Any]) -> list[Problem]:
+    """Rules that involve more than one key."""
+    problems: list[Problem] = []
+    mobility: MobilitySection = sections["mobility"]
+    profile = mobility.follower.speed_profile
+    times = [t for t, _ in profile] if all(p is not None and len(p) == 2 for p in profile) else []
+    if profile and len(times) != len(profile):
+        problems.append(
+            Problem("mobility.follower.speed_profile", "expected pairs [time_s, speed_mps]")
+        )
+    elif any(b <= a for a, b in itertools.pairwise(times)):
+        problems.append(Problem("mobility.follower.speed_profile", "times must increase strictly"))
+    elif any(v < 0 for _, v in profile):
+        problems.append(Problem("mobility.follower.speed_profile", "speeds must be ≥ 0 m/s"))
+    track = mobility.track
+    if 2 * track.corner_radius_m >= min(track.length_m, track.width_m):
+        problems.append(
+            Problem(
+                "mobility.track.corner_radius_m",
+                f"{track.corner_radius_m} m is too large: expected < min(length_m, width_m) / 2",
+            )
+        )
+    if not problems:
+        from cosim.worlds import mobility_problems  # imports agents; only for a valid table
+
+        problems.extend(mobility_problems(mobility))
+    radio: RadioSection = sections["radio"]
+    traffic: TrafficSection = sections["traffic"]
+    if traffic.frame_bytes > 2304 + 34:
+        problems.append(Problem("traffic.payload_bytes", "frame exceeds the 802.11 MSDU limit"))
+    if radio.cutoff_dbm > radio.ed_threshold_dbm:
+        problems.append(
+            Problem(
+                "radio.cutoff_dbm", "expected ≤ radio.ed_threshold_dbm (it bounds what is sensed)"
+            )
+        )
+    return problems
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Read a TOML file, turning a missing file or a syntax error into :class:`ScenarioError`."""
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(source, [Problem("", "file not found")]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(source, [Problem("", f"cannot read the file: {exc}")]) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, [Problem("", f"not valid TOML: {exc}")]) from None
+
+
+def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
+    """Read, override and validate a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    overrides : iterable of str
+        ``"dotted.key=value"`` assignments applied before validation (values parsed as TOML).
+
+    Raises
+    ------
+    ScenarioError
+        The file is missing, not TOML, or any key is unknown, mistyped or out of range.
+    """
+    path = Path(path)
+    table = apply_overrides(read_toml(path), overrides)
+    return validate_table(table, str(path), default_name=path.stem)

@@ -1,0 +1,106 @@
+"""Map a scenario's ``[mobility]`` table onto the world configurations of :mod:`agents.worlds`."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from agents.controllers import IdmParams
+from agents.pedestrian import PedestrianEvent
+from agents.vehicle import VehicleConfigError
+from agents.worlds import ParkedWorldConfig, TrackWorldConfig
+from agents.worlds import build_world as build_agents_world
+from agents.worlds.base import World
+from cosim.errors import Problem
+
+if TYPE_CHECKING:
+    from cosim.scenario import MobilitySection, Scenario
+
+# agents' config field → scenario dotted key, for error messages
+TRACK_KEYS = {
+    "track_width_m": "mobility.track.length_m",
+    "track_height_m": "mobility.track.width_m",
+    "corner_radius_m": "mobility.track.corner_radius_m",
+    "road_length_m": "mobility.road_length_m",
+    "n_vehicles": "mobility.followers",
+    "cruise_speed_mps": "mobility.leader.cruise_speed_mps",
+    "initial_gap_m": "mobility.follower.initial_gap_m",
+    "follower_speed_profile": "mobility.follower.speed_profile",
+    "time_s": "mobility.pedestrian.time_s",
+    "distance_ahead_m": "mobility.pedestrian.ahead_m",
+    "crossing_duration_s": "mobility.pedestrian.crossing_duration_s",
+}
+PARKED_KEYS = {
+    "layout": "mobility.parked.layout",
+    "distance_m": "mobility.parked.distance_m",
+    "n_vehicles": "mobility.parked.count",
+    "line_length_m": "mobility.parked.length_m",
+    "spacing_m": "mobility.parked.spacing_m",
+}
+
+
+def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldConfig:
+    """The agents-side configuration of a scenario's mobility.
+
+    Raises
+    ------
+    VehicleConfigError
+        The combination of values is not drivable (e.g. a pedestrian closer than the
+        emergency stopping distance).
+    """
+    if mobility.kind == "parked":
+        p = mobility.parked
+        return ParkedWorldConfig(
+            layout=p.layout,
+            distance_m=p.distance_m,
+            n_vehicles=p.count,
+            line_length_m=p.length_m,
+            spacing_m=p.spacing_m,
+        )
+    f = mobility.follower
+    defaults = IdmParams()
+    idm = IdmParams(
+        desired_speed_mps=max(defaults.desired_speed_mps, 1.3 * mobility.leader.cruise_speed_mps),
+        min_gap_m=f.min_gap_m,
+        time_headway_s=f.time_headway_s,
+        max_accel_mps2=defaults.max_accel_mps2,
+        comfort_decel_mps2=defaults.comfort_decel_mps2,
+        delta=defaults.delta,
+    )
+    ped = mobility.pedestrian
+    pedestrians = (
+        (PedestrianEvent(ped.time_s, ped.ahead_m, ped.crossing_duration_s),) if ped.enabled else ()
+    )
+    return TrackWorldConfig(
+        geometry="loop" if mobility.kind == "track" else "straight",
+        track_width_m=mobility.track.length_m,
+        track_height_m=mobility.track.width_m,
+        corner_radius_m=mobility.track.corner_radius_m,
+        road_length_m=mobility.road_length_m,
+        n_vehicles=1 + mobility.followers,
+        cruise_speed_mps=mobility.leader.cruise_speed_mps,
+        initial_gap_m=f.initial_gap_m,
+        idm=idm,
+        pedestrians=pedestrians,
+        follower_speed_profile=f.speed_profile or None,
+    )
+
+
+def mobility_problems(mobility: MobilitySection) -> list[Problem]:
+    """Problems the agents' own checks find in a mobility table, with scenario dotted keys."""
+    keys = PARKED_KEYS if mobility.kind == "parked" else TRACK_KEYS
+    try:
+        world_config(mobility)
+    except VehicleConfigError as exc:
+        return [Problem(dotted_key(key, keys), msg) for key, msg in exc.problems]
+    return []
+
+
+def dotted_key(agents_key: str, keys: dict[str, str]) -> str:
+    """Translate an agents config key (``pedestrians[0].time_s``) to a scenario dotted key."""
+    leaf = agents_key.rsplit(".", 1)[-1]
+    return keys.get(leaf, f"mobility ({agents_key})")
+
+
+def build_world(scenario: Scenario) -> World:
+    """The world of ``scenario`` (motion is deterministic; sensor noise lives in the sensors)."""
+    return build_agents_world(world_config(scenario.mobility))

@@ -1,0 +1,57 @@
+"""Results are published atomically and never silently overwritten."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from cosim.errors import OutputExistsError
+from cosim.outputs.atomic import atomic_write_text, staged_directory
+
+
+def test_staged_directory_publishes_on_success(tmp_path: Path) -> None:
+    final = tmp_path / "out"
+    with staged_directory(final) as staging:
+        (staging / "a.txt").write_text("new")
+        assert not final.exists()  # nothing visible until the end
+    assert (final / "a.txt").read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no staging left behind
+
+
+def test_existing_results_are_refused_before_any_work(tmp_path: Path) -> None:
+    final = tmp_path / "out"
+    final.mkdir()
+    (final / "old.txt").write_text("old")
+    with pytest.raises(OutputExistsError, match="--force"), staged_directory(final):
+        pytest.fail("the body must not run")
+    assert (final / "old.txt").read_text() == "old"
+
+
+def test_force_replaces_whole_directory(tmp_path: Path) -> None:
+    final = tmp_path / "out"
+    final.mkdir()
+    (final / "old.txt").write_text("old")
+    with staged_directory(final, force=True) as staging:
+        (staging / "new.txt").write_text("new")
+    assert sorted(p.name for p in final.iterdir()) == ["new.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_failure_keeps_old_results_and_removes_staging(tmp_path: Path) -> None:
+    final = tmp_path / "out"
+    final.mkdir()
+    (final / "old.txt").write_text("old")
+    with pytest.raises(RuntimeError), staged_directory(final, force=True) as staging:
+        (staging / "half.txt").write_text("half")
+        raise RuntimeError("interrupted")
+    assert sorted(p.name for p in final.iterdir()) == ["old.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_atomic_write_replaces_content_and_leaves_no_temp(tmp_path: Path) -> None:
+    path = tmp_path / "f.json"
+    atomic_write_text(path, "1")
+    atomic_write_text(path, "2")
+    assert path.read_text() == "2"
+    assert [p.name for p in tmp_path.iterdir()] == ["f.json"]
