@@ -1,0 +1,31 @@
+"""Every scenario in scenarios/ runs (shortened) and writes complete, consistent results."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from cosim.api import run
+from cosim.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_scenario_runs_shortened(path: Path, tmp_path: Path) -> None:
+    scenario = load_scenario(path, ["scenario.duration_s=15"])
+    result = run(scenario, tmp_path / "out")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary == result.summary
+    n = len(summary["vehicles"])
+    assert len(summary["links"]) == n * (n - 1)
+    for count in summary["samples_per_vehicle"].values():
+        assert count == pytest.approx(15 * scenario.traffic.sample_rate_hz, abs=1)
+    for link in summary["links"]:
+        assert 0 <= link["packet_loss_ratio"] <= 1
+        assert link["frames_received"] <= link["frames_sent"]
+    resolved = load_scenario(tmp_path / "out" / "scenario.toml")
+    assert resolved.to_table() == scenario.to_table()
