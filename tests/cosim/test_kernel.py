@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -115,7 +116,7 @@ def test_varying_distance_loss_grows_with_distance_and_orders_by_k_and_rate() ->
     edges = np.array([0.0, 40.0, 80.0, 100.0, 200.0])
     per_bin = [
         lost[(rec["distance_m"] >= a) & (rec["distance_m"] < b)].mean()
-        for a, b in zip(edges, edges[1:])
+        for a, b in itertools.pairwise(edges)
     ]
     assert per_bin == sorted(per_bin), per_bin
 
