@@ -1,0 +1,239 @@
+"""Benchmark: channel decisions per second for one frame to N receivers, vectorised vs a loop.
+
+Pipeline per frame: Friis path loss → Rician (K = 3) fading → reception decision, for N
+receivers in one vectorised call (``Channel.rx_power_dbm`` + ``Channel.decide``), against a
+plain Python loop over the same receivers using the math module. Two loop baselines:
+
+- ``loop``: per receiver, draws its two normals from the same Generator (``rng.standard_normal``
+  scalar calls), as a per-link implementation would;
+- ``loop*``: the normals are pre-drawn as one array and the loop does only the math (a lower
+  bound on any per-receiver loop; the ratio against it is conservative).
+
+The threshold and the SINR (NIST) reception models are both measured. Run from the repository
+root: ``python benchmarks/bench_channel.py [--markdown docs/perf/channel.md]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from channel.fading import RayleighFading, RicianFading
+from channel.link import Channel
+from channel.nist import snr_for_per_db
+from channel.path_loss import FriisPathLoss
+from channel.rates import RATES
+from channel.reception import SinrReception, ThresholdReception, thermal_noise_dbm
+
+F_HZ = 5.9e9
+TX_DBM = 20.0
+K = 3.0
+RATE_MBPS = 6.0
+FRAME_BYTES = 74
+SIZES = (1, 10, 100, 1000)
+C_MPS = 299_792_458.0
+
+# Union-bound spectra (d, c_d) per (b, code rate), for the loop's NIST model.
+SPECTRUM_HALF = [
+    (10 + 2 * i, c)
+    for i, c in enumerate([36, 211, 1404, 11633, 77433, 502690, 3322763, 21292910, 134365911])
+]
+
+
+def loop_psr_qpsk_half(snr: float, n_bits: int) -> float:
+    p = 0.5 * math.erfc(math.sqrt(snr / 2.0))
+    d = math.sqrt(4.0 * p * (1.0 - p))
+    pe = min(1.0, 0.5 * sum(c * d**k for k, c in SPECTRUM_HALF))
+    return (1.0 - pe) ** n_bits
+
+
+class LoopChannel:
+    """The same pipeline, one receiver at a time, with the math module."""
+
+    def __init__(self, sinr: bool, rician: bool) -> None:
+        lam = C_MPS / F_HZ
+        self.g1m_db = 20.0 * math.log10(lam / (4.0 * math.pi))
+        self.los = math.sqrt(K / (K + 1.0))
+        self.sigma = math.sqrt(0.5 / (K + 1.0))
+        self.sens = RATES[RATE_MBPS].sensitivity_dbm
+        self.capture_db = snr_for_per_db(RATE_MBPS, FRAME_BYTES)
+        self.noise_mw = 10.0 ** (thermal_noise_dbm(290.0, 10e6, 7.0) / 10.0)
+        self.sinr = sinr
+        self.rician = rician
+
+    def decide_one(self, d: float, x: float, y: float, i_mw: float, u: float) -> int:
+        if self.rician:
+            re = self.los + self.sigma * x
+            im = self.sigma * y
+            zeta = re * re + im * im
+        else:
+            zeta = x  # Rayleigh: x is the Exp(1) power gain itself
+        rx = TX_DBM + self.g1m_db - 20.0 * math.log10(d) + 10.0 * math.log10(zeta)
+        if rx < self.sens:
+            return 1
+        if self.sinr:
+            p = 10.0 ** (rx / 10.0)
+            return 0 if u < loop_psr_qpsk_half(p / (self.noise_mw + i_mw), 8 * FRAME_BYTES) else 3
+        if i_mw > 0.0 and rx - 10.0 * math.log10(i_mw) < self.capture_db:
+            return 2
+        return 0
+
+    def frame(self, d: list[float], i_mw: list[float], rng: np.random.Generator) -> list[int]:
+        out = []
+        for dj, ij in zip(d, i_mw, strict=True):
+            if self.rician:
+                x = rng.standard_normal()
+                y = rng.standard_normal()
+            else:
+                x, y = rng.standard_exponential(), 0.0
+            u = rng.random() if self.sinr else 0.0
+            out.append(self.decide_one(dj, x, y, ij, u))
+        return out
+
+    def frame_predrawn(
+        self, d: list[float], i_mw: list[float], draws: list[list[float]]
+    ) -> list[int]:
+        xs, ys, us = draws
+        return [self.decide_one(*args) for args in zip(d, xs, ys, i_mw, us, strict=True)]
+
+
+def per_call_s(fn: Callable[[], object], budget_s: float = 0.6, repeats: int = 7) -> float:
+    """Best-of-``repeats`` mean time of one call (s), each repeat running ≈ budget_s / repeats."""
+    fn()
+    start = time.perf_counter()
+    fn()
+    once = max(time.perf_counter() - start, 1e-7)
+    calls = max(1, int(budget_s / repeats / once))
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best
+
+
+def measure_size(channel: Channel, loop: LoopChannel, n: int, rician: bool) -> dict[str, float]:
+    """Per-frame times (s) of the vectorised pipeline and both loops for ``n`` receivers."""
+    setup = np.random.default_rng(n)
+    d = setup.uniform(10.0, 1500.0, n)
+    # One receiver in five hears an overlapping frame (−100 … −70 dBm).
+    i_mw = np.where(setup.random(n) < 0.2, 10 ** (setup.uniform(-100, -70, n) / 10), 0.0)
+    d_list, i_list = d.tolist(), i_mw.tolist()
+    rng = np.random.default_rng(0)
+    first = rng.standard_normal(n) if rician else rng.standard_exponential(n)
+    draws = [first.tolist(), rng.standard_normal(n).tolist(), rng.random(n).tolist()]
+
+    def vectorised() -> object:
+        rx = channel.rx_power_dbm(TX_DBM, d, F_HZ, rng)
+        return channel.decide(rx, i_mw, RATE_MBPS, FRAME_BYTES, rng)
+
+    return {
+        "n": n,
+        "vec": per_call_s(vectorised),
+        "loop": per_call_s(lambda: loop.frame(d_list, i_list, rng)),
+        "pre": per_call_s(lambda: loop.frame_predrawn(d_list, i_list, draws)),
+    }
+
+
+def measure(sinr: bool, rician: bool = True) -> list[dict[str, float]]:
+    reception = SinrReception() if sinr else ThresholdReception()
+    fading = RicianFading(k_factor=K) if rician else RayleighFading()
+    channel = Channel(FriisPathLoss(), fading, reception)
+    loop = LoopChannel(sinr, rician)
+    return [measure_size(channel, loop, n, rician) for n in SIZES]
+
+
+def table(title: str, rows: list[dict[str, float]]) -> str:
+    lines = [
+        f"**{title}**",
+        "",
+        "| N | vectorised (µs/frame) | decisions/s vectorised | loop (µs/frame) | decisions/s loop "
+        "| loop* (µs/frame) | speed-up vs loop | speed-up vs loop* |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        n = r["n"]
+        lines.append(
+            f"| {n:.0f} | {r['vec'] * 1e6:.1f} | {n / r['vec']:,.0f} | {r['loop'] * 1e6:.1f} "
+            f"| {n / r['loop']:,.0f} | {r['pre'] * 1e6:.1f} | {r['loop'] / r['vec']:.1f}× "
+            f"| {r['pre'] / r['vec']:.1f}× |"
+        )
+    return "\n".join(lines)
+
+
+INTRO = """## Channel: reception decisions per second (`benchmarks/bench_channel.py`)
+
+One frame to N receivers: Friis path loss → fading → reception decision, 6 Mbps, 74 B, one
+receiver in five with an overlapping frame. *Vectorised* is `Channel.rx_power_dbm` +
+`Channel.decide` (one call each per frame); *loop* is the same pipeline per receiver with the
+math module, drawing its fading from the same Generator one scalar at a time; *loop\\** is the
+loop with all random numbers pre-drawn as one array (only the arithmetic is looped: the fastest
+any per-receiver loop can be). Times are per frame, best of 7 repeats."""
+
+
+def target_lines(rows: list[dict[str, float]]) -> list[str]:
+    by_n = {int(r["n"]): r for r in rows}
+    r100, r1000 = by_n[100], by_n[1000]
+    checks = [
+        ("N = 100: speed-up vs loop ≥ 30×", r100["loop"] / r100["vec"], 30.0, "×"),
+        ("N = 100: ≥ 3 million decisions/s", 100 / r100["vec"] / 1e6, 3.0, " M/s"),
+        ("N = 1000: ≥ 20 million decisions/s", 1000 / r1000["vec"] / 1e6, 20.0, " M/s"),
+    ]
+    lines = [
+        f"- {label}: measured {value:.1f}{unit} — {'met' if value >= goal else 'NOT met'}"
+        for label, value, goal, unit in checks
+    ]
+    fixed_us = by_n[1]["vec"] * 1e6
+    slope_ns = (r1000["vec"] - r100["vec"]) / 900 * 1e9
+    loop_ns = (r1000["loop"] - r100["loop"]) / 900 * 1e9
+    lines += [
+        "",
+        f"Cost model from these rows: the vectorised call costs ≈ {fixed_us:.0f} µs per frame "
+        f"whatever N (about twenty NumPy calls and two Generator calls) plus ≈ {slope_ns:.0f} ns "
+        f"per receiver (mostly the two normal draws of the Rician gain); the loop costs "
+        f"≈ {loop_ns:.0f} ns per receiver. A 30× ratio at N = 100 would need the whole frame in "
+        f"{r100['loop'] / 30 * 1e6:.1f} µs, below the fixed cost of the NumPy calls themselves, "
+        "so it is out of reach against a math-module loop this fast; the ratio grows towards "
+        f"{loop_ns / max(slope_ns, 1e-9):.0f}× as N grows.",
+    ]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--markdown", type=Path, help="also write the section to this file")
+    args = parser.parse_args()
+    rician_rows = measure(sinr=False)
+    threshold = table("Friis → Rician K=3 → threshold", rician_rows)
+    rayleigh = table("Friis → Rayleigh → threshold", measure(sinr=False, rician=False))
+    sinr = table("Friis → Rician K=3 → SINR + NIST", measure(sinr=True))
+    machine = (
+        f"Python {platform.python_version()}, NumPy {np.__version__}, {platform.machine()}, "
+        f"{os.cpu_count()} CPUs"
+    )
+    heading = "Targets (threshold model, Rician K = 3):"
+    targets = "\n".join([heading, "", *target_lines(rician_rows)])
+    note = (
+        f"_{machine}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Preliminary: measured "
+        "on a machine shared with other jobs; rerun for the final figures._"
+    )
+    report = "\n\n".join([INTRO, threshold, rayleigh, sinr, targets, note])
+    sys.stdout.write(report + "\n")
+    if args.markdown:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(report + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,228 @@
+"""Reception decision models: the paper's threshold rule and SINR with the NIST error model.
+
+Both are vectorised over the receivers of one frame and say, per receiver, why a frame was
+lost (:class:`~channel.protocols.LossCause`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from channel.errors import ChannelParameterError
+from channel.nist import certain_success_snr, chunk_success_rate, snr_for_per_db
+from channel.params import Problems, derived, param, raise_if_any, require_finite, require_positive
+from channel.protocols import FloatArray, LossCause, Reception
+from channel.rates import RATES
+from channel.rates import rate as lookup_rate
+
+BOLTZMANN_J_PER_K = 1.380649e-23
+
+_BELOW = np.int8(LossCause.BELOW_SENSITIVITY)
+_INTERFERENCE = np.int8(LossCause.INTERFERENCE)
+_BIT_ERRORS = np.int8(LossCause.BIT_ERRORS)
+
+
+def thermal_noise_dbm(temperature_k: float, bandwidth_hz: float, noise_figure_db: float) -> float:
+    """Receiver noise floor ``N = k T B · NF`` (dBm); 290 K, 10 MHz, 7 dB give −96.98 dBm."""
+    return (
+        10.0 * math.log10(BOLTZMANN_J_PER_K * temperature_k * bandwidth_hz * 1e3) + noise_figure_db
+    )
+
+
+def _sensitivity_table(override_dbm: float | None) -> dict[float, float]:
+    return {
+        r: (s.sensitivity_dbm if override_dbm is None else override_dbm) for r, s in RATES.items()
+    }
+
+
+def _check_frame(frame_bytes: int) -> None:
+    if frame_bytes < 1:
+        raise ChannelParameterError([("frame_bytes", f"must be ≥ 1 byte, got {frame_bytes!r}")])
+
+
+@dataclass(frozen=True)
+class ThresholdReception:
+    """The paper's rule: decoded iff ``P_r ≥ S(rate)`` and ``P_r / I ≥ capture threshold``.
+
+    ``S(rate)`` is the rate's sensitivity (:mod:`channel.rates`) unless ``sensitivity_dbm``
+    overrides it for every rate. The capture threshold defaults to the SNR at which the NIST
+    model gives ``capture_per`` (10 %) packet error rate for the frame's rate and size — e.g.
+    3.1 / 8.9 / 15.6 / 21.6 dB for 74 B at 3 / 9 / 18 / 27 Mbps; ``capture_threshold_db`` fixes
+    it for every rate instead. The ratio is signal to interference only: the paper's model has
+    no noise floor (the sensitivity stands in for it). Causes: ``BELOW_SENSITIVITY`` first,
+    otherwise ``INTERFERENCE``.
+    """
+
+    sensitivity_dbm: float | None = param(
+        None, "sensitivity for every rate (dBm); None: the rate's table value"
+    )
+    capture_threshold_db: float | None = param(
+        None, "minimum signal-to-interference ratio (dB); None: NIST SNR for capture_per"
+    )
+    capture_per: float = param(
+        0.1, "packet error rate defining the default capture threshold (probability, 0..1)"
+    )
+    _sensitivity: dict[float, float] = field(init=False, repr=False, compare=False)
+
+    def validate(self) -> Problems:
+        """Every problem with the parameters, as ``(key, message)``."""
+        problems: Problems = []
+        if self.sensitivity_dbm is not None:
+            require_finite(problems, "sensitivity_dbm", self.sensitivity_dbm)
+        if self.capture_threshold_db is not None:
+            require_finite(problems, "capture_threshold_db", self.capture_threshold_db)
+        if not 0.0 < self.capture_per < 1.0:
+            problems.append(("capture_per", f"must be in (0, 1), got {self.capture_per!r}"))
+        return problems
+
+    def __post_init__(self) -> None:
+        raise_if_any(self.validate())
+        object.__setattr__(self, "_sensitivity", _sensitivity_table(self.sensitivity_dbm))
+
+    def sync_threshold_dbm(self, rate_mbps: float) -> float:
+        """The rate's sensitivity (dBm)."""
+        found = self._sensitivity.get(rate_mbps)
+        if found is None:
+            lookup_rate(rate_mbps)  # raises for a rate 802.11p does not have
+            found = self._sensitivity[float(rate_mbps)]
+        return found
+
+    def capture_db(self, rate_mbps: float, frame_bytes: int) -> float:
+        """Signal-to-interference ratio (dB) a frame of this rate and size needs to survive."""
+        if self.capture_threshold_db is not None:
+            return self.capture_threshold_db
+        _check_frame(frame_bytes)
+        return snr_for_per_db(float(rate_mbps), int(frame_bytes), self.capture_per)
+
+    def decide(
+        self,
+        rx_power_dbm: FloatArray,
+        interference_mw: FloatArray,
+        rate_mbps: float,
+        frame_bytes: int,
+        rng: np.random.Generator,
+    ) -> Reception:
+        """Decide reception at ``n`` receivers; see :class:`channel.protocols.ReceptionModel`.
+
+        Deterministic: ``rng`` is not used.
+        """
+        sensitivity = self.sync_threshold_dbm(rate_mbps)
+        capture = self.capture_db(rate_mbps, frame_bytes)
+        rx = np.asarray(rx_power_dbm, dtype=np.float64)
+        interference = np.asarray(interference_mw, dtype=np.float64)
+        below = rx < sensitivity
+        if not interference.any():
+            # The common case (no overlapping frame): BELOW_SENSITIVITY is 1, so the bool
+            # array viewed as int8 is the cause array.
+            return Reception(
+                decoded=~below, cause=below.view(np.int8), sinr_db=np.full(rx.shape, np.inf)
+            )
+        # Only the receivers with an interferer need the ratio (usually a small subset).
+        hit = np.flatnonzero(interference)
+        sir_hit_db = np.log10(interference[hit])
+        sir_hit_db *= -10.0
+        sir_hit_db += rx[hit]
+        sir_db = np.full(rx.shape, np.inf)
+        sir_db[hit] = sir_hit_db
+        cause = below.view(np.int8).copy()
+        lost_to_interference = hit[(sir_hit_db < capture) & ~below[hit]]
+        cause[lost_to_interference] = _INTERFERENCE
+        decoded = ~below
+        decoded[lost_to_interference] = False
+        return Reception(decoded=decoded, cause=cause, sinr_db=sir_db)
+
+
+@dataclass(frozen=True)
+class SinrReception:
+    """SINR against thermal noise plus interference, NIST error model, one Bernoulli draw.
+
+    ``SINR = P / (N + I)`` with ``N = k T B NF``. Below the sync threshold (the rate's
+    sensitivity unless ``sensitivity_dbm`` overrides it for every rate) the receiver never locks on:
+    ``BELOW_SENSITIVITY``. Otherwise the frame is decoded with probability
+    ``PSR = chunk_success_rate(rate, SINR, 8 × frame_bytes)`` using one uniform ``u`` per
+    receiver (drawn for every receiver, so the stream advances by ``n`` whatever happens).
+    A failed frame is ``INTERFERENCE`` if it would have been decoded with the same ``u`` without
+    the interferers (``u < PSR(P / N)``), else ``BIT_ERRORS``: the interference caused the loss.
+    """
+
+    noise_figure_db: float = param(7.0, "receiver noise figure NF (dB, ≥ 0)")
+    temperature_k: float = param(290.0, "noise temperature T (K, > 0)")
+    bandwidth_hz: float = param(10e6, "noise bandwidth B (Hz, > 0)")
+    sensitivity_dbm: float | None = param(
+        None, "sync threshold for every rate (dBm); None: the rate's table sensitivity"
+    )
+    _noise_mw: float = derived()
+    _sync: dict[float, float] = field(init=False, repr=False, compare=False)
+
+    def validate(self) -> Problems:
+        """Every problem with the parameters, as ``(key, message)``."""
+        problems: Problems = []
+        if not (0.0 <= self.noise_figure_db < float("inf")):
+            problems.append(
+                ("noise_figure_db", f"must be a finite dB value ≥ 0, got {self.noise_figure_db!r}")
+            )
+        require_positive(problems, "temperature_k", self.temperature_k)
+        require_positive(problems, "bandwidth_hz", self.bandwidth_hz)
+        if self.sensitivity_dbm is not None:
+            require_finite(problems, "sensitivity_dbm", self.sensitivity_dbm)
+        return problems
+
+    def __post_init__(self) -> None:
+        raise_if_any(self.validate())
+        noise_dbm = thermal_noise_dbm(self.temperature_k, self.bandwidth_hz, self.noise_figure_db)
+        object.__setattr__(self, "_noise_mw", 10.0 ** (noise_dbm / 10.0))
+        object.__setattr__(self, "_sync", _sensitivity_table(self.sensitivity_dbm))
+
+    @property
+    def noise_dbm(self) -> float:
+        """Thermal noise floor ``k T B NF`` (dBm)."""
+        return 10.0 * math.log10(self._noise_mw)
+
+    def sync_threshold_dbm(self, rate_mbps: float) -> float:
+        """The sync threshold (dBm): the parameter if given, else the rate's sensitivity."""
+        found = self._sync.get(rate_mbps)
+        if found is None:
+            lookup_rate(rate_mbps)
+            found = self._sync[float(rate_mbps)]
+        return found
+
+    def decide(
+        self,
+        rx_power_dbm: FloatArray,
+        interference_mw: FloatArray,
+        rate_mbps: float,
+        frame_bytes: int,
+        rng: np.random.Generator,
+    ) -> Reception:
+        """Decide reception at ``n`` receivers; see :class:`channel.protocols.ReceptionModel`.
+
+        Draws exactly ``n`` uniforms from ``rng``.
+        """
+        _check_frame(frame_bytes)
+        sync = self.sync_threshold_dbm(rate_mbps)
+        rx = np.asarray(rx_power_dbm, dtype=np.float64)
+        interference = np.asarray(interference_mw, dtype=np.float64)
+        signal_mw = np.power(10.0, rx / 10.0)
+        sinr = signal_mw / (interference + self._noise_mw)
+        n_bits = 8 * int(frame_bytes)
+        u = rng.random(rx.shape)
+        below = rx < sync
+        # Evaluate the error model only where the outcome is uncertain: locked on and below
+        # the SNR where the success rate is exactly 1.0 (same result as evaluating everywhere).
+        psr = np.ones(rx.shape)
+        uncertain = np.flatnonzero(~below & (sinr < certain_success_snr(rate_mbps)))
+        if uncertain.size:
+            psr[uncertain] = chunk_success_rate(rate_mbps, sinr[uncertain], n_bits)
+        failed = (u >= psr) & ~below
+        cause = np.zeros(rx.shape, dtype=np.int8)
+        cause[failed] = _BIT_ERRORS
+        interfered = failed & (interference > 0.0)
+        if interfered.any():
+            snr_alone = signal_mw[interfered] / self._noise_mw
+            would_decode = u[interfered] < chunk_success_rate(rate_mbps, snr_alone, n_bits)
+            cause[np.flatnonzero(interfered)[would_decode]] = _INTERFERENCE
+        cause[below] = _BELOW
+        return Reception(decoded=cause == 0, cause=cause, sinr_db=10.0 * np.log10(sinr))
