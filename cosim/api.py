@@ -6,10 +6,19 @@ import dataclasses
 from pathlib import Path
 
 from channel import registry
+from cosim.awareness.models import ModelSet, cache_key, save_models, train_models
 from cosim.run import RunResult, run_scenario
 from cosim.scenario import Scenario, load_scenario
 
-__all__ = ["RunResult", "Scenario", "describe_channels", "load_scenario", "run"]
+__all__ = [
+    "ModelSet",
+    "RunResult",
+    "Scenario",
+    "describe_channels",
+    "load_scenario",
+    "run",
+    "train",
+]
 
 
 def run(
@@ -29,6 +38,17 @@ def run(
         Show a progress bar (on a terminal).
     """
     return run_scenario(scenario, Path(out_dir), force=force, progress=progress)
+
+
+def train(scenario: Scenario, out_dir: str | Path, *, force: bool = False) -> ModelSet:
+    """Learn one DBN per vehicle of a training ``scenario`` and save them to ``out_dir``.
+
+    The learning keys (``awareness.observe``, ``state_nodes``, ``derivative_nodes``) are read
+    from the training scenario's own ``[awareness]`` table.
+    """
+    models = train_models(scenario, scenario.awareness)
+    save_models(models, Path(out_dir), force=force, key=cache_key(scenario, scenario.awareness))
+    return models
 
 
 def describe_channels() -> str:

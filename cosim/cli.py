@@ -37,6 +37,14 @@ def build_parser() -> argparse.ArgumentParser:
     validate.add_argument("scenario", type=Path)
     add_set_option(validate)
 
+    train = sub.add_parser("train", help="learn every vehicle's DBN from a training scenario")
+    train.add_argument(
+        "scenario", type=Path, help="training scenario TOML (e.g. perimeter monitoring)"
+    )
+    train.add_argument("--out", type=Path, required=True, help="directory for the model files")
+    add_set_option(train)
+    train.add_argument("--force", action="store_true", help="replace existing models in --out")
+
     sub.add_parser("channels", help="list the registered channel models and their parameters")
     return parser
 
@@ -83,6 +91,10 @@ def dispatch(args: argparse.Namespace) -> int:
     if getattr(args, "seed", None) is not None:
         overrides.append(f"scenario.seed={args.seed}")
     scenario = api.load_scenario(args.scenario, overrides)
+    if args.command == "train":
+        models = api.train(scenario, args.out, force=args.force)
+        print(f"learned {len(models.names)} models ({', '.join(models.names)}) into {args.out}")
+        return EXIT_OK
     if args.command == "validate":
         print(f"{args.scenario}: valid ({scenario.name}, seed {scenario.scenario.seed})")
         return EXIT_OK

@@ -18,7 +18,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import simpy
@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 
 from agents.sensing import SensorNoise, VehicleSensor
 from agents.worlds.base import World
-from cosim.net.frames import Frame, FrameLog
+from cosim.ideal_link import IdealNetwork, IdealStation
+from cosim.net.frames import Frame, FrameLog, StationCounters
 from cosim.net.medium import Medium
 from cosim.net.station import Station
 from cosim.recorders import Sample, SampleRecorder
@@ -36,7 +37,20 @@ from cosim.worlds import build_world
 
 logger = logging.getLogger(__name__)
 
+LOG_ALL_RECEIVERS_UP_TO = 16
+"""Up to this many vehicles, every directed link gets a log row per frame, in range or not."""
+
 Consumer = Callable[[Frame, int, float], None]
+
+
+class Sender(Protocol):
+    """A vehicle's radio interface: an EDCA station or an ideal link."""
+
+    counters: StationCounters
+
+    def send(self, size_bytes: int, payload: object = None) -> Frame | None:
+        """Hand a frame to the radio now."""
+        ...
 
 
 class Simulation:
@@ -62,35 +76,11 @@ class Simulation:
         path_loss, fading, reception = scenario.channel.models()
         self.path_loss = path_loss
         self.reception = reception
-        self.log = FrameLog()
+        self.log = FrameLog(log_out_of_range=n <= LOG_ALL_RECEIVERS_UP_TO)
         self.consumers: list[Consumer] = []
-        self.medium = Medium(
-            self.env,
-            self.world.positions_m,
-            path_loss,
-            fading,
-            reception,
-            freq_hz=radio.frequency_hz,
-            tx_power_dbm=np.full(n, radio.tx_power_dbm),
-            link_rngs=self.streams.generators(Purpose.LINK_FADING, n),
-            decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
-            ed_threshold_dbm=radio.ed_threshold_dbm,
-            cutoff_dbm=radio.cutoff_dbm,
-            log=self.log,
-            on_deliver=self._deliver,
+        self.stations: list[Sender] = (
+            self._ideal_stations(n) if radio.ideal else self._edca_stations(n, fading, reception)
         )
-        self.stations = [
-            Station(
-                self.env,
-                self.medium,
-                i,
-                radio.access_category,
-                radio.data_rate_mbps,
-                rng=self.streams.generator(Purpose.MAC_BACKOFF, i),
-                queue_limit=radio.queue_limit,
-            )
-            for i in range(n)
-        ]
         sensing = scenario.sensing
         noise = SensorNoise(
             position_std_m=sensing.position_noise_m,
@@ -105,12 +95,61 @@ class Simulation:
         self.samples = SampleRecorder(n)
         self.frame_bytes = scenario.traffic.frame_bytes
         self.period_s = 1.0 / scenario.traffic.sample_rate_hz
+        self.sample_sink: Callable[[Sample], None] = self.send_observation
+        """Where each new sample goes; by default its frame is handed to the MAC at once."""
         self.env.process(self._motion(scenario.mobility.motion_step_s))
         for i in range(n):
             phase_s = float(
                 self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s)
             )
             self.env.process(self._sampling(i, phase_s))
+
+    def _edca_stations(self, n: int, fading: Any, reception: Any) -> list[Sender]:
+        radio = self.scenario.radio
+        self.medium = Medium(
+            self.env,
+            self.world.positions_m,
+            self.path_loss,
+            fading,
+            reception,
+            freq_hz=radio.frequency_hz,
+            tx_power_dbm=np.full(n, radio.tx_power_dbm),
+            link_rngs=self.streams.generators(Purpose.LINK_FADING, n),
+            decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
+            ed_threshold_dbm=radio.ed_threshold_dbm,
+            cutoff_dbm=radio.cutoff_dbm,
+            log=self.log,
+            on_deliver=self._deliver,
+        )
+        return [
+            Station(
+                self.env,
+                self.medium,
+                i,
+                radio.access_category,
+                radio.data_rate_mbps,
+                rng=self.streams.generator(Purpose.MAC_BACKOFF, i),
+                queue_limit=radio.queue_limit,
+            )
+            for i in range(n)
+        ]
+
+    def _ideal_stations(self, n: int) -> list[Sender]:
+        radio = self.scenario.radio
+        network = IdealNetwork(
+            self.env,
+            self.world.positions_m,
+            self.path_loss,
+            radio.frequency_hz,
+            radio.tx_power_dbm,
+            self.log,
+            self._deliver,
+        )
+        return [IdealStation(network, i, radio.data_rate_mbps) for i in range(n)]
+
+    def send_observation(self, sample: Sample) -> None:
+        """Hand a frame carrying ``sample`` to its vehicle's station."""
+        self.stations[sample.vehicle].send(self.frame_bytes, sample)
 
     def add_consumer(self, consumer: Consumer) -> None:
         """Call ``consumer(frame, receiver, rx_time_s)`` for every delivered frame."""
@@ -131,7 +170,6 @@ class Simulation:
 
     def _sampling(self, vehicle: int, phase_s: float) -> Any:
         sensor = self.sensors[vehicle]
-        station = self.stations[vehicle]
         k = 0
         while True:
             due_s = phase_s + k * self.period_s
@@ -141,7 +179,7 @@ class Simulation:
             observation = np.array(obs[:4])
             sample = Sample(vehicle, k, self.env.now, observation, obs.abnormal)
             self.samples.append(sample, state)
-            station.send(self.frame_bytes, sample)
+            self.sample_sink(sample)
             k += 1
 
     def run(

@@ -9,6 +9,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cosim.awareness.bank import AwarenessBank
+from cosim.awareness.models import obtain_models
 from cosim.kernel import Simulation
 from cosim.outputs.atomic import staged_directory
 from cosim.outputs.report import format_report
@@ -30,33 +32,50 @@ class RunResult:
         The content of ``summary.json``.
     wall_s : float
         Wall-clock time of the simulation and writing (s).
+    models_origin : str or None
+        Where the awareness models came from (``trained``, ``cache``, ``model_dir``), if any.
     """
 
     out_dir: Path
     summary: dict[str, Any]
     wall_s: float
+    models_origin: str | None = None
 
     def report(self) -> str:
         """The table printed at the end of ``cosim run``."""
         return format_report(self.summary, self.wall_s)
 
 
-def simulate(scenario: Scenario, *, progress: bool = False) -> Simulation:
+@dataclass
+class CompletedRun:
+    """A finished simulation and, when awareness is on, its bank of filters."""
+
+    sim: Simulation
+    bank: AwarenessBank | None = None
+    models_origin: str | None = None
+
+
+def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
     """Build and run the simulation of ``scenario`` (no files written)."""
     sim = Simulation(scenario)
-    duration_s = scenario.scenario.duration_s
+    done = CompletedRun(sim)
+    if scenario.awareness.enabled:
+        models = obtain_models(scenario)
+        done.bank = AwarenessBank(sim, models)
+        done.models_origin = models.origin
     if not progress:
         sim.run()
-        return sim
+        return done
     from tqdm import tqdm
 
+    duration_s = scenario.scenario.duration_s
     with tqdm(total=duration_s, unit="sim s", file=sys.stderr, desc=scenario.name) as bar:
 
         def advance(now_s: float) -> None:
             bar.update(now_s - bar.n)
 
         sim.run(progress=advance)
-    return sim
+    return done
 
 
 def run_scenario(
@@ -65,11 +84,13 @@ def run_scenario(
     """Simulate ``scenario`` and publish its results in ``out_dir`` (see :func:`cosim.api.run`)."""
     start = time.perf_counter()
     with staged_directory(out_dir, force=force) as staging:
-        sim = simulate(scenario, progress=progress)
-        summary = build_summary(sim)
-        write_run(sim, staging, summary)
+        done = simulate(scenario, progress=progress)
+        summary = build_summary(done)
+        write_run(done, staging, summary)
     wall_s = time.perf_counter() - start
     logger.info(
         "%s: %.1f s simulated in %.2f s wall", scenario.name, scenario.scenario.duration_s, wall_s
     )
-    return RunResult(out_dir=out_dir, summary=summary, wall_s=wall_s)
+    return RunResult(
+        out_dir=out_dir, summary=summary, wall_s=wall_s, models_origin=done.models_origin
+    )

@@ -7,6 +7,7 @@ problem raises :class:`cosim.errors.ScenarioError` naming the file and the dotte
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -201,12 +202,72 @@ class MobilitySection:
     parked: ParkedSection = field(default_factory=ParkedSection)
 
 
+OBSERVABLE = ("x", "y", "steering", "power")
+SHARE_MODES = ("observations", "abnormality", "adaptive")
+
+
+@dataclass(frozen=True)
+class AwarenessSection:
+    """``[awareness]``: every vehicle filters every vehicle with a learned switching DBN."""
+
+    enabled: bool = field(default=False, metadata=meta("run the bank of MJPFs in every vehicle"))
+    training: str = field(
+        default="",
+        metadata=meta("training scenario file (relative to this file), learned on demand"),
+    )
+    model_dir: str = field(
+        default="", metadata=meta("directory of saved models (cosim train); overrides training")
+    )
+    cache_dir: str = field(
+        default=".cosim-cache", metadata=meta("where models learned on demand are cached")
+    )
+    share: str = field(
+        default="observations",
+        metadata=meta(
+            "what frames carry: observations | abnormality | adaptive", choices=SHARE_MODES
+        ),
+    )
+    observe: tuple[str, ...] = field(
+        default=OBSERVABLE,
+        metadata=meta("observation columns the models use: x, y, steering, power"),
+    )
+    threshold: float = field(
+        default=0.4,
+        metadata=meta("operating threshold on θ for ACC and detection", min=0.0, max=1.0),
+    )
+    n_particles: int = field(default=200, metadata=meta("particles per MJPF", min=1, max=100_000))
+    obs_noise_scale: float = field(
+        default=10.0, metadata=meta("observation noise R as a multiple of training errors", gt=0.0)
+    )
+    state_nodes: int = field(default=35, metadata=meta("GNG-U nodes on states", min=2))
+    derivative_nodes: int = field(default=35, metadata=meta("GNG-U nodes on derivatives", min=2))
+    adaptive_loss_ratio: float = field(
+        default=0.1,
+        metadata=meta(
+            "adaptive: send observations while the link loss ratio is below", min=0.0, max=1.0
+        ),
+    )
+    adaptive_distance_m: float = field(
+        default=80.0, metadata=meta("adaptive: ... and the distance is below (m)", gt=0.0)
+    )
+    adaptive_window: int = field(
+        default=50, metadata=meta("adaptive: frames the loss ratio is estimated over", min=1)
+    )
+    adaptive_probe_every: int = field(
+        default=10,
+        metadata=meta(
+            "adaptive: in abnormality mode, every n-th frame carries observations", min=1
+        ),
+    )
+
+
 SECTIONS: dict[str, type] = {
     "scenario": ScenarioSection,
     "radio": RadioSection,
     "traffic": TrafficSection,
     "sensing": SensingSection,
     "mobility": MobilitySection,
+    "awareness": AwarenessSection,
 }
 KNOWN_TABLES = (*SECTIONS, "channel")
 
@@ -221,6 +282,7 @@ class Scenario:
     traffic: TrafficSection
     sensing: SensingSection
     mobility: MobilitySection
+    awareness: AwarenessSection
     channel: ChannelConfig
 
     @property
@@ -235,8 +297,14 @@ class Scenario:
         return out
 
 
-def validate_table(table: Mapping[str, Any], source: str, default_name: str = "") -> Scenario:
-    """Validate raw tables; raise :class:`ScenarioError` listing every problem."""
+def validate_table(
+    table: Mapping[str, Any], source: str, default_name: str = "", base_dir: Path | None = None
+) -> Scenario:
+    """Validate raw tables; raise :class:`ScenarioError` listing every problem.
+
+    Relative paths in ``[awareness]`` are resolved against ``base_dir`` (default: the current
+    directory) and stored absolute.
+    """
     problems: list[Problem] = []
     for key, value in table.items():
         if key not in KNOWN_TABLES:
@@ -252,6 +320,9 @@ def validate_table(table: Mapping[str, Any], source: str, default_name: str = ""
         raw_channel if isinstance(raw_channel, Mapping) else {}, "channel", problems
     )
     problems.extend(cross_checks(sections))
+    sections["awareness"] = resolve_awareness(
+        sections["awareness"], base_dir or Path.cwd(), problems
+    )
     if problems:
         raise ScenarioError(source, problems)
     if not sections["scenario"].name:
@@ -300,6 +371,40 @@ def cross_checks(sections: Mapping[str, Any]) -> list[Problem]:
     return problems
 
 
+def resolve_awareness(
+    section: AwarenessSection, base_dir: Path, problems: list[Problem]
+) -> AwarenessSection:
+    """Check ``[awareness]`` and make its paths absolute."""
+    unknown = [c for c in section.observe if c not in OBSERVABLE]
+    if unknown or not section.observe or len(set(section.observe)) != len(section.observe):
+        problems.append(
+            Problem(
+                "awareness.observe",
+                f"expected distinct names from {OBSERVABLE}, got {list(section.observe)}",
+            )
+        )
+    paths: dict[str, str] = {}
+    for key in ("training", "model_dir", "cache_dir"):
+        value = getattr(section, key)
+        paths[key] = str((base_dir / value).resolve()) if value else ""
+    if section.enabled and not (paths["training"] or paths["model_dir"]):
+        problems.append(
+            Problem("awareness.training", "missing: name a training scenario or a model_dir")
+        )
+    if paths["training"] and not Path(paths["training"]).is_file():
+        problems.append(Problem("awareness.training", f"file not found: {paths['training']}"))
+    if paths["model_dir"] and not Path(paths["model_dir"]).is_dir():
+        problems.append(
+            Problem("awareness.model_dir", f"directory not found: {paths['model_dir']}")
+        )
+    return dataclasses.replace(
+        section,
+        training=paths["training"],
+        model_dir=paths["model_dir"],
+        cache_dir=paths["cache_dir"],
+    )
+
+
 def read_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file, turning a missing file or a syntax error into :class:`ScenarioError`."""
     source = str(path)
@@ -332,4 +437,4 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
     """
     path = Path(path)
     table = apply_overrides(read_toml(path), overrides)
-    return validate_table(table, str(path), default_name=path.stem)
+    return validate_table(table, str(path), default_name=path.stem, base_dir=path.parent)

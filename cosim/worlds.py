@@ -10,6 +10,7 @@ from agents.vehicle import VehicleConfigError
 from agents.worlds import ParkedWorldConfig, TrackWorldConfig
 from agents.worlds import build_world as build_agents_world
 from agents.worlds.base import World
+from agents.worlds.names import default_names
 from cosim.errors import Problem
 
 if TYPE_CHECKING:
@@ -104,3 +105,11 @@ def dotted_key(agents_key: str, keys: dict[str, str]) -> str:
 def build_world(scenario: Scenario) -> World:
     """The world of ``scenario`` (motion is deterministic; sensor noise lives in the sensors)."""
     return build_agents_world(world_config(scenario.mobility))
+
+
+def vehicle_names(scenario: Scenario) -> tuple[str, ...]:
+    """Names of the scenario's vehicles, in station order, without building the world."""
+    config = world_config(scenario.mobility)
+    if isinstance(config, ParkedWorldConfig):
+        return config.names or default_names(config.count)
+    return config.names or default_names(config.n_vehicles)

@@ -43,4 +43,30 @@ def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
         f"{summary['scenario']} (seed {summary['seed']}): {summary['duration_s']:g} s simulated "
         f"in {wall_s:.2f} s wall"
     )
-    return f"{title}\n{format_table(header, rows)}"
+    text = f"{title}\n{format_table(header, rows)}"
+    if "detection" in summary:
+        text += "\n\n" + format_detection(summary["detection"])
+    return text
+
+
+def number(value: float | None, digits: int = 4) -> str:
+    """A number with ``digits`` decimals, or a dash."""
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
+    """Detection quality per (observer, observed) pair as a table."""
+    rows = [
+        [
+            str(d["observer"]),
+            str(d["observed"]),
+            number(d["auc"]),
+            number(d["acc"]),
+            number(d["detection_delay_s"], 2),
+            number(d["mean_theta_normal"], 3),
+            number(d["evidence_ratio"], 4),
+        ]
+        for d in detection
+    ]
+    header = ["observer", "observed", "AUC", "ACC", "delay s", "mean θ normal", "evidence"]
+    return format_table(header, rows)

@@ -16,7 +16,7 @@ from cosim.outputs.plots import plot_communication
 from cosim.outputs.tables import write_csv
 
 if TYPE_CHECKING:
-    from cosim.kernel import Simulation
+    from cosim.run import CompletedRun
 
 logger = logging.getLogger(__name__)
 
@@ -30,12 +30,13 @@ def drop_none(table: Any) -> Any:
     return table
 
 
-def build_summary(sim: Simulation) -> dict[str, Any]:
+def build_summary(done: CompletedRun) -> dict[str, Any]:
     """The run's ``summary.json`` content (deterministic: no wall-clock values)."""
+    sim = done.sim
     scenario = sim.scenario
     samples = sim.samples.columns()
     per_vehicle = [int((samples["vehicle"] == i).sum()) for i in range(len(sim.names))]
-    return {
+    summary: dict[str, Any] = {
         "scenario": scenario.name,
         "seed": scenario.scenario.seed,
         "duration_s": scenario.scenario.duration_s,
@@ -55,6 +56,16 @@ def build_summary(sim: Simulation) -> dict[str, Any]:
         ],
         "links": link_summary(sim.log.receptions(), sim.names),
     }
+    if done.bank is not None:
+        metrics, _ = done.bank.evaluate()
+        summary["detection"] = metrics
+        summary["awareness"] = {
+            "share": scenario.awareness.share,
+            "n_particles": scenario.awareness.n_particles,
+            "observe": list(scenario.awareness.observe),
+            "frames_by_content": dict(done.bank.sent_kinds),
+        }
+    return summary
 
 
 def dumps_json(data: Any) -> str:
@@ -62,8 +73,9 @@ def dumps_json(data: Any) -> str:
     return json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
-def write_run(sim: Simulation, out_dir: Path, summary: Mapping[str, Any]) -> None:
+def write_run(done: CompletedRun, out_dir: Path, summary: Mapping[str, Any]) -> None:
     """Write every output of a finished run into ``out_dir`` (a staging directory)."""
+    sim = done.sim
     atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
     write_csv(out_dir / "samples.csv", with_names(sim.samples.columns(), sim.names, "vehicle"))
     receptions = sim.log.receptions()
@@ -71,7 +83,48 @@ def write_run(sim: Simulation, out_dir: Path, summary: Mapping[str, Any]) -> Non
     write_csv(out_dir / "transmissions.csv", sim.log.frames())
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
     plot_communication(receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir)
+    if done.bank is not None:
+        write_awareness(done, out_dir)
     logger.info("wrote results to %s", out_dir)
+
+
+def write_awareness(done: CompletedRun, out_dir: Path) -> None:
+    """θ series, ROC points and the abnormality figures."""
+    import numpy as np
+
+    from cosim.outputs.awareness_plots import plot_roc, plot_theta
+
+    sim, bank = done.sim, done.bank
+    if bank is None:
+        return
+    views = bank.views.columns()
+    write_csv(out_dir / "awareness.csv", views)
+    _, curves = bank.evaluate()
+    roc_rows: dict[str, list[Any]] = {
+        "observer": [],
+        "observed": [],
+        "threshold": [],
+        "fpr": [],
+        "tpr": [],
+    }
+    for (i, j), (_series, curve) in sorted(curves.items()):
+        if curve is None:
+            continue
+        roc_rows["observer"].extend([sim.names[i]] * curve.fpr.size)
+        roc_rows["observed"].extend([sim.names[j]] * curve.fpr.size)
+        roc_rows["threshold"].extend(curve.thresholds.tolist())
+        roc_rows["fpr"].extend(curve.fpr.tolist())
+        roc_rows["tpr"].extend(curve.tpr.tolist())
+    write_csv(
+        out_dir / "roc.csv",
+        {
+            k: np.asarray(v, dtype=object if k in ("observer", "observed") else float)
+            for k, v in roc_rows.items()
+        },
+    )
+    threshold = sim.scenario.awareness.threshold
+    plot_theta(curves, sim.names, threshold, out_dir)
+    plot_roc(curves, sim.names, out_dir)
 
 
 def with_names(columns: Mapping[str, Any], names: tuple[str, ...], key: str) -> dict[str, Any]:

@@ -106,4 +106,3 @@ def station_rng(seed: int, n: int, index: int) -> np.random.Generator:
 def link_rng(seed: int, n: int, sender: int) -> np.random.Generator:
     """An independent replica of ``sender``'s fading stream in :func:`make_network`."""
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(3 * n)[sender])
-

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from net_builders import make_network, station_rng
 
+from channel.errors import ChannelParameterError
 from channel.protocols import LossCause
 from cosim.net.edca import access_category
 from cosim.net.phy import SLOT_S, SPEED_OF_LIGHT_MPS, airtime_s
-from cosim.net.station import MacState
+from cosim.net.station import MacState, Station
 
 EXACT_S = 1e-12
 
@@ -143,3 +144,33 @@ def test_full_queue_drops_and_counts_the_frame() -> None:
     assert int(np.sum(frames["cause"] == LossCause.QUEUE_FULL)) == 3
     assert np.all(np.isnan(frames["tx_start_s"][frames["cause"] == LossCause.QUEUE_FULL]))
     assert sorted(net.log.receptions()["frame_id"].tolist()) == [0, 1]
+
+
+def test_bad_arguments_are_refused_with_what_was_expected() -> None:
+    net = make_network(np.array([[0.0, 0.0], [30.0, 0.0]]))
+    with pytest.raises(ValueError, match="size_bytes"):
+        net.stations[0].send(0)
+    with pytest.raises(ValueError, match="size_bytes"):
+        net.stations[0].send(74.5)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="already attached"):
+        Station(net.env, net.medium, 1, rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match=r"0\.\.1"):
+        Station(net.env, net.medium, 2, rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match="queue_limit"):
+        Station(net.env, net.medium, 0, rng=np.random.default_rng(0), queue_limit=0)
+    with pytest.raises(ChannelParameterError):
+        Station(net.env, net.medium, 0, rate_mbps=11.0, rng=np.random.default_rng(0))
+
+
+def test_without_a_log_the_medium_still_delivers_at_the_same_times() -> None:
+    pos = np.array([[0.0, 0.0], [30.0, 0.0], [60.0, 0.0]])
+    logged = make_network(pos, seed=5)
+    silent = make_network(pos, seed=5)
+    silent.medium.log = None
+    for net in (logged, silent):
+        for k in range(20):
+            net.send_at(0.01 * k, k % 3)
+            net.send_at(0.01 * k + 1e-5, (k + 1) % 3)
+        net.env.run(until=1.0)
+    assert silent.deliveries == logged.deliveries
+    assert len(logged.deliveries) == 80

@@ -18,7 +18,7 @@ from cosim.net.medium import Medium
 from cosim.net.station import Station
 
 FREQ_HZ = 5.9e9
-STEEP = {"exponent": 4.0, "reference_distance_m": 100.0}
+STEEP: dict[str, object] = {"exponent": 4.0, "reference_distance_m": 100.0}
 """Free space up to 100 m, then 40 dB per decade: hidden terminals at a few hundred metres."""
 
 
@@ -67,8 +67,8 @@ def test_parked_loss_ratio_equals_the_rician_outage_closed_form(k_factor: float)
     for i in range(0, rx["receiver"].size, 97):
         f, r = int(rx["frame_id"][i]), int(rx["receiver"][i])
         d = float(np.hypot(*net.positions_m[r]))
-        expected = tx_dbm + float(friis.gain_db(np.array([d]), FREQ_HZ)[0]) + 10 * math.log10(
-            zeta[f, r]
+        expected = (
+            tx_dbm + float(friis.gain_db(np.array([d]), FREQ_HZ)[0]) + 10 * math.log10(zeta[f, r])
         )
         assert rx["rx_power_dbm"][i] == pytest.approx(expected, abs=1e-9)
 
@@ -113,9 +113,7 @@ def test_hidden_stations_collide_at_the_receiver_between_them(reception: str) ->
 def test_a_much_stronger_frame_survives_a_weak_overlapping_one_under_the_threshold_model() -> None:
     # B is 25 dB weaker than A at R (farther, exponent 4), still hidden from A.
     pos = np.array([[0.0, 0.0], [200.0, 0.0], [200.0 + 200.0 * 10 ** (25 / 40), 0.0]])
-    net = make_network(
-        pos, path_loss=("log_distance", STEEP), rate_mbps=6.0, tx_power_dbm=30.0
-    )
+    net = make_network(pos, path_loss=("log_distance", STEEP), rate_mbps=6.0, tx_power_dbm=30.0)
     a = net.send_at(0.3, 0)
     net.send_at(0.3 + 20e-6, 2)
     net.env.run(until=1.0)

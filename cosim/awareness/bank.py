@@ -1,0 +1,292 @@
+"""Collective awareness inside the SimPy run: every vehicle runs one MJPF per vehicle.
+
+Vehicle *i* holds the models of all vehicles and runs, as SimPy processes, one filter per
+vehicle *j*. Its own filter (*j = i*) consumes its own samples at the sampling instants; its
+filter of another vehicle consumes exactly the frames that vehicle's radio delivered to *i*, at
+their arrival times. A lost frame is never seen: the filter predicts through the gap when the
+next frame arrives (:meth:`agents.mjpf.MJPF.step_at`). No filter reads another vehicle's ground
+truth.
+
+What frames carry (``awareness.share``):
+
+- ``observations``: the sensor sample (the paper's evaluated case);
+- ``abnormality``: only the sender's own θ and most likely word, which the receiver adopts as
+  its view of the sender;
+- ``adaptive``: observations while the sender's estimate of its worst link's loss ratio and its
+  distance to the farthest neighbour are below thresholds, abnormality otherwise; in abnormality
+  mode every ``adaptive_probe_every``-th frame still carries observations, so neighbours keep
+  learning positions and the sender can switch back.
+
+The filters of vehicle *j* in every vehicle draw from the same random stream (spawn key
+``(FILTER, j)``): with identical inputs they give identical outputs, so differences between
+vehicles' views of *j* come from the radio alone (common random numbers).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Generator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import simpy
+from numpy.typing import NDArray
+
+from agents.evaluation import RocCurve
+from agents.mjpf import MJPF, MJPFConfig, StepResult
+from cosim.awareness.evaluation import PairSeries, evaluate_pairs
+from cosim.awareness.models import ModelSet
+from cosim.kernel import Simulation
+from cosim.net.frames import Frame
+from cosim.recorders import Sample
+from cosim.seeds import Purpose
+
+ABNORMALITY_PAYLOAD_BYTES = 8
+"""θ (2 B, fixed point) + word (2 B) + timestamp (4 B), against 12 B for an observation."""
+
+
+Evaluation = tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]
+
+
+class ViewSource:
+    """Where a recorded θ came from."""
+
+    OWN_FILTER = 0
+    REMOTE_FILTER = 1
+    ADOPTED = 2
+
+
+@dataclass(frozen=True, slots=True)
+class SharedAbnormality:
+    """Payload of an abnormality frame: the sender's own view of itself at sample ``index``."""
+
+    vehicle: int
+    index: int
+    time_s: float
+    theta: float
+    word: int
+
+
+class LinkEstimator:
+    """A vehicle's estimate of its links from what it hears (for the adaptive strategy).
+
+    Loss ratio per neighbour from the gaps in the sample indices of its frames received over the
+    last ``window`` indices; distance from the neighbour's last reported position.
+    """
+
+    def __init__(self, n_vehicles: int, window: int) -> None:
+        self.window = window
+        self.heard: list[deque[int]] = [deque() for _ in range(n_vehicles)]
+        self.position_m: list[tuple[float, float] | None] = [None] * n_vehicles
+
+    def hear(self, sender: int, index: int, position_m: tuple[float, float] | None) -> None:
+        """Record a frame of ``sender`` carrying sample ``index`` (and its position, if any)."""
+        heard = self.heard[sender]
+        heard.append(index)
+        while heard and heard[0] <= index - self.window:
+            heard.popleft()
+        if position_m is not None:
+            self.position_m[sender] = position_m
+
+    def worst_loss_ratio(self, own: int) -> float:
+        """Largest estimated loss ratio over the neighbours heard so far (0 if none)."""
+        worst = 0.0
+        for j, heard in enumerate(self.heard):
+            if j == own or not heard:
+                continue
+            expected = min(self.window, heard[-1] - heard[0] + 1)
+            worst = max(worst, 1.0 - len(heard) / expected)
+        return worst
+
+    def farthest_m(self, own: int, own_position_m: tuple[float, float]) -> float:
+        """Distance to the farthest neighbour whose position is known (0 if none)."""
+        far = 0.0
+        for j, pos in enumerate(self.position_m):
+            if j != own and pos is not None:
+                far = max(far, math.dist(pos, own_position_m))
+        return far
+
+
+class ViewLog:
+    """Rows (observer, observed, step, time, θ, discrete, word, source), appended as they happen."""
+
+    def __init__(self) -> None:
+        self.rows: list[tuple[int, int, int, float, float, float, int, int]] = []
+
+    def add(
+        self, observer: int, observed: int, time_s: float, result: StepResult, source: int
+    ) -> None:
+        """Record one filter step's outcome."""
+        self.rows.append(
+            (
+                observer,
+                observed,
+                result.step,
+                time_s,
+                result.theta,
+                result.discrete_abnormality,
+                result.word,
+                source,
+            )
+        )
+
+    def adopt(self, observer: int, shared: SharedAbnormality, time_s: float) -> None:
+        """Record a θ received in an abnormality frame."""
+        self.rows.append(
+            (
+                observer,
+                shared.vehicle,
+                shared.index,
+                time_s,
+                shared.theta,
+                math.nan,
+                shared.word,
+                ViewSource.ADOPTED,
+            )
+        )
+
+    def columns(self) -> dict[str, NDArray[Any]]:
+        """The rows as columns (in the order they happened)."""
+        names = (
+            "observer",
+            "observed",
+            "step",
+            "time_s",
+            "theta",
+            "discrete_abnormality",
+            "word",
+            "source",
+        )
+        kinds = (
+            np.int32,
+            np.int32,
+            np.int64,
+            np.float64,
+            np.float64,
+            np.float64,
+            np.int64,
+            np.int8,
+        )
+        if not self.rows:
+            return {n: np.empty(0, dtype=k) for n, k in zip(names, kinds, strict=True)}
+        table = list(zip(*self.rows, strict=True))
+        return {n: np.asarray(c, dtype=k) for n, c, k in zip(names, table, kinds, strict=True)}
+
+
+class AwarenessBank:
+    """The N × N filters of a run, wired into its :class:`~cosim.kernel.Simulation`.
+
+    Parameters
+    ----------
+    sim : Simulation
+        The run; the bank takes over its sample sink and consumes its deliveries.
+    models : ModelSet
+        One model per vehicle of ``sim``, in the same order.
+    """
+
+    def __init__(self, sim: Simulation, models: ModelSet) -> None:
+        self.sim = sim
+        self.env = sim.env
+        self.awareness = sim.scenario.awareness
+        self.n = len(sim.names)
+        self.columns = models.column_indices()
+        config = MJPFConfig(obs_noise_scale=self.awareness.obs_noise_scale)
+        self.filters = [
+            [
+                MJPF(
+                    models.models[j],
+                    self.awareness.n_particles,
+                    sim.streams.generator(Purpose.FILTER, j),
+                    config,
+                )
+                for j in range(self.n)
+            ]
+            for _ in range(self.n)
+        ]
+        self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
+        self.views = ViewLog()
+        self.links = [LinkEstimator(self.n, self.awareness.adaptive_window) for _ in range(self.n)]
+        self.late_frames = 0
+        self._evaluation: Evaluation | None = None
+        self.sent_kinds = {"observations": 0, "abnormality": 0}
+        traffic = sim.scenario.traffic
+        self.abnormality_bytes = traffic.header_bytes + ABNORMALITY_PAYLOAD_BYTES
+        sim.sample_sink = self._on_sample
+        sim.add_consumer(self._on_frame)
+        for i in range(self.n):
+            for j in range(self.n):
+                process = self._own_filter(i) if i == j else self._remote_filter(i, j)
+                self.env.process(process)
+
+    def _on_sample(self, sample: Sample) -> None:
+        self.inboxes[sample.vehicle][sample.vehicle].put(sample)
+
+    def _on_frame(self, frame: Frame, receiver: int, rx_time_s: float) -> None:
+        payload = frame.payload
+        sender = frame.sender
+        if isinstance(payload, Sample):
+            position = (float(payload.observation[0]), float(payload.observation[1]))
+            self.links[receiver].hear(sender, payload.index, position)
+        elif isinstance(payload, SharedAbnormality):
+            self.links[receiver].hear(sender, payload.index, None)
+        self.inboxes[receiver][sender].put(payload)
+
+    def _own_filter(self, i: int) -> Generator[simpy.Event, Any, None]:
+        filt = self.filters[i][i]
+        inbox = self.inboxes[i][i]
+        while True:
+            sample: Sample = yield inbox.get()
+            results = filt.step_at(sample.index, sample.observation[self.columns])
+            for result in results:
+                self.views.add(i, i, self.env.now, result, ViewSource.OWN_FILTER)
+            self._share(i, sample, results[-1])
+
+    def _share(self, i: int, sample: Sample, own: StepResult) -> None:
+        position = (float(sample.observation[0]), float(sample.observation[1]))
+        if self._send_observations(i, sample.index, position):
+            self.sent_kinds["observations"] += 1
+            self.sim.send_observation(sample)
+            return
+        self.sent_kinds["abnormality"] += 1
+        shared = SharedAbnormality(i, sample.index, sample.time_s, own.theta, own.word)
+        self.sim.stations[i].send(self.abnormality_bytes, shared)
+
+    def _send_observations(self, i: int, index: int, position_m: tuple[float, float]) -> bool:
+        share = self.awareness.share
+        if share == "observations":
+            return True
+        if share == "abnormality":
+            return False
+        links = self.links[i]
+        good = (
+            links.worst_loss_ratio(i) < self.awareness.adaptive_loss_ratio
+            and links.farthest_m(i, position_m) < self.awareness.adaptive_distance_m
+        )
+        return good or index % self.awareness.adaptive_probe_every == 0
+
+    def _remote_filter(self, i: int, j: int) -> Generator[simpy.Event, Any, None]:
+        filt = self.filters[i][j]
+        inbox = self.inboxes[i][j]
+        while True:
+            payload = yield inbox.get()
+            if isinstance(payload, SharedAbnormality):
+                self.views.adopt(i, payload, self.env.now)
+                continue
+            if payload.index <= filt.step_index:
+                self.late_frames += 1  # cannot happen with one FIFO queue per sender
+                continue
+            for result in filt.step_at(payload.index, payload.observation[self.columns]):
+                self.views.add(i, j, self.env.now, result, ViewSource.REMOTE_FILTER)
+
+    def evaluate(self) -> Evaluation:
+        """Detection metrics and curves of every pair (see :func:`evaluate_pairs`)."""
+        if self._evaluation is None:
+            self._evaluation = evaluate_pairs(
+                self.views.columns(),
+                self.sim.samples.columns(),
+                self.sim.names,
+                self.awareness.threshold,
+            )
+        return self._evaluation

@@ -1,0 +1,184 @@
+"""Per-sender link geometry: distances, mean received powers and the cut-off, cached per snapshot.
+
+The medium asks for the current positions once per frame. When they are unchanged since the last
+frame (parked vehicles, or several frames between two motion ticks), each sender's links are
+reused instead of recomputing distances and path gains.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from channel.protocols import FadingModel, PathLossModel
+from cosim.net.phy import SPEED_OF_LIGHT_MPS
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+FADING_BLOCK_DRAWS: int = 8192
+"""Fading gains pre-drawn per sender and block: ``max(1, 8192 // N)`` frames of ``N`` links."""
+
+
+class PositionsShapeError(ValueError):
+    """``positions_m()`` returned an array that is not of shape (N, 2)."""
+
+
+@dataclass(slots=True, eq=False)
+class SenderLinks:
+    """Links from one sender to the stations inside its power cut-off.
+
+    Attributes
+    ----------
+    receivers : ndarray of intp, shape (n,)
+        Candidate receivers (sorted indices, sender excluded).
+    distance_m, delay_s, mean_rx_dbm, mean_rx_mw : ndarray, shape (n,)
+        Distance (m), propagation delay d/c (s) and mean received power before fading (dBm,
+        and mW).
+    out_of_range : ndarray of intp, shape (m,)
+        The other stations (outside the cut-off), sender excluded.
+    out_distance_m, out_mean_rx_dbm : ndarray, shape (m,)
+        Their distance (m) and mean received power (dBm).
+    """
+
+    receivers: IntArray
+    distance_m: FloatArray
+    delay_s: FloatArray
+    mean_rx_dbm: FloatArray
+    mean_rx_mw: FloatArray
+    out_of_range: IntArray
+    out_distance_m: FloatArray
+    out_mean_rx_dbm: FloatArray
+
+
+class LinkTable:
+    """Links of every sender for the current positions.
+
+    Parameters
+    ----------
+    positions_m : callable () -> ndarray, shape (N, 2)
+        Current station positions (m).
+    path_loss : PathLossModel
+        Mean path gain model.
+    freq_hz : float
+        Carrier frequency (Hz).
+    tx_power_dbm : ndarray, shape (N,)
+        Transmit power of each station (dBm).
+    cutoff_dbm : float
+        Mean received power (dBm) below which a station is not a candidate receiver.
+    min_distance_m : float
+        Distances are clamped to at least this (m) before path loss.
+    """
+
+    def __init__(
+        self,
+        positions_m: Callable[[], NDArray[np.float64]],
+        path_loss: PathLossModel,
+        freq_hz: float,
+        tx_power_dbm: FloatArray,
+        cutoff_dbm: float,
+        min_distance_m: float,
+    ) -> None:
+        self._positions_m = positions_m
+        self._path_loss = path_loss
+        self._freq_hz = freq_hz
+        self._tx_power_dbm = tx_power_dbm
+        self._cutoff_dbm = cutoff_dbm
+        self._min_distance_m = min_distance_m
+        n = tx_power_dbm.shape[0]
+        self._n = n
+        self._snapshot: FloatArray | None = None
+        self._snapshot_bytes = b""
+        self._snapshot_shape: tuple[int, ...] = ()
+        self._cache: list[SenderLinks | None] = [None] * n
+
+    def refresh(self) -> None:
+        """Read the positions (one call of ``positions_m``); forget the links if they moved."""
+        pos = np.asarray(self._positions_m(), dtype=np.float64)
+        raw = pos.tobytes()
+        if raw == self._snapshot_bytes and pos.shape == self._snapshot_shape:
+            return
+        if pos.shape != (self._n, 2):
+            raise PositionsShapeError(
+                f"positions_m() must return shape ({self._n}, 2) in metres, got {pos.shape}"
+            )
+        self._snapshot = pos.copy()
+        self._snapshot_bytes = raw
+        self._snapshot_shape = pos.shape
+        self._cache = [None] * self._n
+
+    def links(self, sender: int) -> SenderLinks:
+        """Links of ``sender`` for the positions read by the last :meth:`refresh`."""
+        found = self._cache[sender]
+        if found is not None:
+            return found
+        pos = self._snapshot
+        if pos is None:
+            raise PositionsShapeError("LinkTable.refresh() must be called before links()")
+        delta = pos - pos[sender]
+        dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        gain_db = self._path_loss.gain_db(np.maximum(dist, self._min_distance_m), self._freq_hz)
+        mean_dbm = np.asarray(gain_db, dtype=np.float64) + self._tx_power_dbm[sender]
+        within = mean_dbm >= self._cutoff_dbm
+        within[sender] = False
+        outside = ~within
+        outside[sender] = False
+        cand = np.flatnonzero(within)
+        out = np.flatnonzero(outside)
+        found = SenderLinks(
+            cand,
+            dist[cand],
+            dist[cand] / SPEED_OF_LIGHT_MPS,
+            mean_dbm[cand],
+            np.power(10.0, mean_dbm[cand] / 10.0),
+            out,
+            dist[out],
+            mean_dbm[out],
+        )
+        self._cache[sender] = found
+        return found
+
+
+class FadingDraws:
+    """Per-sender fading gains (linear and dB), pre-drawn in blocks of whole frames.
+
+    The ``k``-th frame of sender ``s`` uses row ``k`` of its stream: one gain for every station
+    ``0..N-1`` in index order, so a link's gain never depends on which stations are in range.
+
+    Parameters
+    ----------
+    fading : FadingModel
+        Small-scale fading model.
+    rngs : list of numpy.random.Generator, length N
+        One stream per sender.
+    n_stations : int
+        Number of stations N.
+    """
+
+    def __init__(
+        self, fading: FadingModel, rngs: list[np.random.Generator], n_stations: int
+    ) -> None:
+        self._fading = fading
+        self._rngs = rngs
+        self._n = n_stations
+        self._rows = max(1, FADING_BLOCK_DRAWS // n_stations)
+        self._linear: list[FloatArray] = [np.empty((0, n_stations))] * n_stations
+        self._db: list[FloatArray] = [np.empty((0, n_stations))] * n_stations
+        self._next = [self._rows] * n_stations
+
+    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
+        """Gains ζ (linear) and ``10 log10 ζ`` (dB) of the next frame of ``sender``, (N,) each."""
+        k = self._next[sender]
+        if k >= self._rows:
+            zeta = np.asarray(
+                self._fading.power_gain(self._rngs[sender], self._rows * self._n), dtype=np.float64
+            ).reshape(self._rows, self._n)
+            self._linear[sender] = zeta
+            with np.errstate(divide="ignore"):
+                self._db[sender] = 10.0 * np.log10(zeta)
+            k = 0
+        self._next[sender] = k + 1
+        return self._linear[sender][k], self._db[sender][k]

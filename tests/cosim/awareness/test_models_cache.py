@@ -1,0 +1,81 @@
+"""Models: trained on demand and cached by content, saved and loaded by `cosim train`."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from awareness_paths import EMERGENCY, SCENARIOS
+
+from cosim.api import load_scenario
+from cosim.awareness.models import load_models, obtain_models
+from cosim.cli import main
+from cosim.errors import ModelFileError
+
+
+def short_training(tmp_path: Path, seed: int) -> Path:
+    text = (SCENARIOS / "perimeter_monitoring.toml").read_text()
+    text = text.replace("duration_s = 330.0", "duration_s = 100.0")
+    text = text.replace("seed = 7", f"seed = {seed}")
+    path = tmp_path / "training.toml"
+    path.write_text(text)
+    return path
+
+
+def test_second_run_does_not_retrain_and_a_changed_training_scenario_does(tmp_path: Path) -> None:
+    training = short_training(tmp_path, seed=7)
+    overrides = [f"awareness.training={training}", f"awareness.cache_dir={tmp_path / 'cache'}"]
+    scenario = load_scenario(EMERGENCY, overrides)
+    first = obtain_models(scenario)
+    second = obtain_models(scenario)
+    assert (first.origin, second.origin) == ("trained", "cache")
+    for a, b in zip(first.models, second.models, strict=True):
+        assert a.equals(b)
+    short_training(tmp_path, seed=8)  # same file, other content
+    third = obtain_models(load_scenario(EMERGENCY, overrides))
+    assert third.origin == "trained"
+    assert not third.models[0].equals(first.models[0])
+    assert len(list((tmp_path / "cache").iterdir())) == 2
+
+
+def test_train_command_saves_models_a_run_can_use(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    training = short_training(tmp_path, seed=7)
+    out = tmp_path / "models"
+    assert main(["train", str(training), "--out", str(out)]) == 0
+    models = load_models(out)
+    assert models.names == ("leader", "follower")
+    scenario = load_scenario(EMERGENCY, [f"awareness.model_dir={out}"])
+    assert obtain_models(scenario).origin == "model_dir"
+    capsys.readouterr()
+    assert main(["train", str(training), "--out", str(out)]) == 2  # never overwritten silently
+    assert "--force" in capsys.readouterr().err
+
+
+def test_corrupt_or_mismatched_models_are_clear_errors(
+    model_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    broken = tmp_path / "broken"
+    shutil.copytree(model_dir, broken)
+    (broken / "leader.npz").write_bytes(b"not a model")
+    with pytest.raises(ModelFileError, match=r"leader\.npz"):
+        load_models(broken)
+    code = main(
+        [
+            "run",
+            str(EMERGENCY),
+            "--set",
+            f"awareness.model_dir={broken}",
+            "--out",
+            str(tmp_path / "o"),
+        ]
+    )
+    assert code == 2
+    assert "leader.npz" in capsys.readouterr().err
+    scenario = load_scenario(
+        EMERGENCY, [f"awareness.model_dir={model_dir}", "awareness.observe=['x', 'y']"]
+    )
+    with pytest.raises(ModelFileError, match=r"awareness\.observe"):
+        obtain_models(scenario)
