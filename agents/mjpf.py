@@ -1,0 +1,512 @@
+"""Markov Jump Particle Filter over a learned switching DBN, with abnormality measures.
+
+Particles carry a word (discrete, propagated by sampling the word transition matrix: SIR) and a
+Gaussian over the generalised state [X, Ẋ] in normalised units (a Kalman filter per particle,
+dynamics of eq5 with the word's control U and process noise Q, observation H = [I, 0]).
+
+Covariance sharing: the covariance recursion does not depend on observed values, only on the
+sequence of words and on which steps were observed. Particles are therefore mapped to a table of
+distinct covariances; each step computes prediction and Joseph update once per distinct
+(parent covariance, new word) pair and particles keep an index into the table (resampling copies
+the index). This is exact, not an approximation. Because A = [[I, 0], [0, 0]] discards the rate
+half, only the position block of each posterior covariance is carried (see
+:func:`agents.kalman.joseph_position_update`); with the pooled position noise (the default) all
+particles share that block, so the matrix work per step is one d×d update whatever the particle
+count, and the per-particle work is vector arithmetic (``K_p y = P⁻_pp S⁻¹ y``,
+``K_v y = Q_vp(W') S⁻¹ y``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agents.abnormality import Aggregate, hellinger_from_bhattacharyya, symmetric_kl
+from agents.kalman import joseph_position_update
+from agents.learning.model import DBNModel
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+_LOG_2PI = float(np.log(2.0 * np.pi))
+
+DEFAULT_N_PARTICLES = 150
+"""Particle count used by the validation (≈ 180 µs per step on the 2-core test machine)."""
+
+
+class MJPFError(ValueError):
+    """An MJPF parameter or input is not what the filter expects."""
+
+
+class LateObservationError(MJPFError):
+    """An observation was given for a step the filter has already passed."""
+
+
+class PositionNoise(StrEnum):
+    """Which position block of the process noise Q the filter uses."""
+
+    POOLED = "pooled"
+    """The training-sample-weighted mean of the words' position blocks, the same for every word
+    (eq5's single w_k ~ N(0, σ)). All particles then share one position-covariance recursion
+    exactly, and the rate-position gains are computed once per distinct active word."""
+    WORD = "word"
+    """Each word's own position block. Exact sharing is then per distinct word history, which
+    tends to one recursion per particle: slower, same results as a per-particle filter bank."""
+
+
+@dataclass(frozen=True)
+class MJPFConfig:
+    """Parameters of the MJPF (variances in normalised units: raw / training span).
+
+    Attributes
+    ----------
+    obs_noise_scale : float
+        When ``obs_noise_var`` is None, R = obs_noise_scale · diag(model.innovation_var): the
+        observation likelihood is that many times wider than the training one-step errors.
+        R is also the spread of p(Z | X) in θ, so it sets the scale of "normal": for a
+        consistent filter E[D_B] ≈ d / (8 · obs_noise_scale).
+    obs_noise_var : float or (d,) sequence or None
+        Explicit diagonal of the observation noise R, normalised² (overrides the scale).
+    resample_threshold : float
+        Resample (systematically) when the effective sample size drops below this fraction of
+        the particle count.
+    aggregate : Aggregate
+        Particle aggregation of θ (weighted mean by default).
+    kl_smoothing : float
+        Uniform mixing weight of :func:`agents.abnormality.symmetric_kl`.
+    jump_probability : float
+        ε: the filter's word dynamics are ``(1 - ε) T[w] + ε π`` with π the training word
+        frequencies, so a particle can leave the learned sequence of words and the filter
+        re-locks after the vehicle did something the transition matrix cannot follow (e.g. stood
+        still while T moved the particles along the lap). 0 gives plain T.
+    position_noise : PositionNoise
+        Whether the position block of Q is the word's own or pooled over words (see
+        :class:`PositionNoise`); the rate blocks are always the word's own.
+    """
+
+    obs_noise_scale: float = 10.0
+    obs_noise_var: float | tuple[float, ...] | None = None
+    extra_process_pos_var: float | tuple[float, ...] | None = None
+    resample_threshold: float = 0.5
+    aggregate: Aggregate = Aggregate.WEIGHTED_MEAN
+    kl_smoothing: float = 1e-6
+    position_noise: PositionNoise = PositionNoise.POOLED
+    jump_probability: float = 0.02
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """Output of one MJPF step.
+
+    Attributes
+    ----------
+    step : int
+        Step index k (0 = first step).
+    time_s : float
+        ``k · dt_s``, s.
+    observed : bool
+        Whether an observation was used at this step.
+    predicted_state, updated_state : (2d,) float arrays
+        Weighted particle means [X, Ẋ] before / after the update, raw units and raw units per
+        second (equal when no observation was used).
+    word : int
+        Most likely word under the posterior weights (-1 before initialisation).
+    theta : float
+        Hellinger abnormality θ ∈ [0, 1] (NaN when not observed or at initialisation).
+    discrete_abnormality : float
+        Symmetric KL between predicted word distribution and the words the observation supports
+        (NaN when not observed or at initialisation).
+    effective_sample_size : float
+        ``1 / Σ w²`` after the update, before resampling.
+    resampled : bool
+    """
+
+    step: int
+    time_s: float
+    observed: bool
+    predicted_state: FloatArray
+    updated_state: FloatArray
+    word: int
+    theta: float
+    discrete_abnormality: float
+    effective_sample_size: float
+    resampled: bool
+
+
+class MJPF:
+    """Markov Jump Particle Filter for one vehicle's model.
+
+    Parameters
+    ----------
+    model : DBNModel
+    n_particles : int
+    rng : numpy Generator
+        Drives word sampling, initialisation and resampling.
+    config : MJPFConfig
+    """
+
+    def __init__(
+        self,
+        model: DBNModel,
+        n_particles: int,
+        rng: np.random.Generator,
+        config: MJPFConfig | None = None,
+    ) -> None:
+        if n_particles < 1:
+            raise MJPFError(f"expected n_particles >= 1, got {n_particles}")
+        cfg = config if config is not None else MJPFConfig()
+        if not 0.0 <= cfg.jump_probability < 1.0:
+            raise MJPFError(f"expected jump_probability in [0, 1), got {cfg.jump_probability}")
+        if not 0.0 <= cfg.resample_threshold <= 1.0:
+            raise MJPFError(f"expected resample_threshold in [0, 1], got {cfg.resample_threshold}")
+        d = model.n_columns
+        if cfg.obs_noise_var is None:
+            r_diag = cfg.obs_noise_scale * np.asarray(model.innovation_var, dtype=np.float64)
+        else:
+            r_diag = np.broadcast_to(np.asarray(cfg.obs_noise_var, dtype=np.float64), (d,))
+        if np.any(r_diag <= 0.0):
+            raise MJPFError("expected positive obs_noise_var")
+        self.model = model
+        self.n_particles = n_particles
+        self.rng = rng
+        self.config = cfg
+        self.d = d
+        self.dt_s = model.dt_s
+        self.obs_cov = np.diag(r_diag)
+        self.obs_matrix = np.hstack([np.eye(d), np.zeros((d, d))])
+        self._obs_logdet = float(np.sum(np.log(r_diag)))
+        self._control = np.asarray(model.word_control)
+        extra = (
+            0.5 * r_diag
+            if cfg.extra_process_pos_var is None
+            else np.broadcast_to(np.asarray(cfg.extra_process_pos_var, dtype=np.float64), (d,))
+        )
+        if np.any(extra < 0.0):
+            raise MJPFError("expected non-negative extra_process_pos_var")
+        self._process_cov = np.array(model.word_process_cov, dtype=np.float64)
+        if cfg.position_noise is PositionNoise.POOLED:
+            share = np.asarray(model.word_counts, dtype=np.float64) / np.sum(model.word_counts)
+            pooled_pp = np.einsum("w,wij->ij", share, self._process_cov[:, :d, :d])
+            self._process_cov[:, :d, :d] = pooled_pp
+        self._process_cov[:, np.arange(d), np.arange(d)] += extra
+        self._pooled = cfg.position_noise is PositionNoise.POOLED
+        self._q_pp = np.ascontiguousarray(self._process_cov[:, :d, :d])
+        self._q_vp = np.ascontiguousarray(self._process_cov[:, d:, :d])
+        self._n_words = model.n_words
+        # transition rows as one sorted key array: row w spans (w, w + 1], each row's own cumsum
+        rows, cols = np.nonzero(model.transition)
+        cum = np.empty(rows.size)
+        starts = np.searchsorted(rows, np.arange(self._n_words + 1), side="left")
+        for w in range(self._n_words):
+            row_cdf = np.cumsum(model.transition[w, cols[starts[w] : starts[w + 1]]])
+            row_cdf[-1] = 1.0
+            cum[starts[w] : starts[w + 1]] = row_cdf
+        self._trans_keys = rows + cum
+        self._trans_cols = cols.astype(np.int64)
+        # observation support of each state letter, N(z; μ_s, Σ_s + R)
+        s_cov = np.asarray(model.state_covs) + self.obs_cov
+        self._letter_prec = np.linalg.solve(s_cov, np.broadcast_to(np.eye(d), s_cov.shape))
+        self._letter_logdet = np.linalg.slogdet(s_cov)[1]
+        self._word_letter = np.asarray(model.word_state_letter)
+        word_prior = np.asarray(model.word_counts, dtype=np.float64) / np.sum(model.word_counts)
+        self._log_word_prior = np.log(word_prior)
+        self._prior_cdf = np.cumsum(word_prior)
+        self._prior_cdf[-1] = 1.0
+        self.step_index = -1
+        self.initialised = False
+        self.words = np.zeros(n_particles, dtype=np.int64)
+        self.means = np.zeros((n_particles, 2 * d))
+        self.cov_table = np.zeros((1, d, d))
+        self.cov_id = np.zeros(n_particles, dtype=np.int64)
+        self.weights = np.full(n_particles, 1.0 / n_particles)
+        self.log_weights = np.full(n_particles, -np.log(n_particles))
+
+    # ------------------------------------------------------------------ helpers
+    def _word_log_support(self, zn: FloatArray) -> FloatArray:
+        """ln p(W | Z) up to a constant: word prior × N(z; state letter of W, Σ_s + R)."""
+        diff = zn - np.asarray(self.model.state_means)
+        maha = np.einsum("si,sij,sj->s", diff, self._letter_prec, diff)
+        letter_ll = -0.5 * (maha + self._letter_logdet)
+        return letter_ll[self._word_letter] + self._log_word_prior
+
+    @staticmethod
+    def _normalise_log(log_p: FloatArray) -> FloatArray:
+        p = np.exp(log_p - np.max(log_p))
+        return p / np.sum(p)
+
+    def _state_raw(self, state_n: FloatArray) -> FloatArray:
+        d = self.d
+        out = np.empty(2 * d)
+        out[:d] = state_n[:d] * self.model.bounds_span + self.model.bounds_low
+        out[d:] = state_n[d:] * self.model.bounds_span
+        return out
+
+    def _initialise(self, zn: FloatArray) -> StepResult:
+        d = self.d
+        support = self._normalise_log(self._word_log_support(zn))
+        cdf = np.cumsum(support)
+        cdf[-1] = 1.0
+        self.words = np.searchsorted(cdf, self.rng.random(self.n_particles), side="right")
+        self.words = np.minimum(self.words, self._n_words - 1).astype(np.int64)
+        self.means = np.empty((self.n_particles, 2 * d))
+        self.means[:, :d] = zn
+        self.means[:, d:] = self._control[self.words]
+        self.cov_table = self.obs_cov[None].copy()
+        self.cov_id = np.zeros(self.n_particles, dtype=np.int64)
+        self.weights = np.full(self.n_particles, 1.0 / self.n_particles)
+        self.log_weights = np.full(self.n_particles, -np.log(self.n_particles))
+        self.initialised = True
+        state = self._state_raw(self.weights @ self.means)
+        counts = np.bincount(self.words, minlength=self._n_words)
+        return StepResult(
+            step=self.step_index,
+            time_s=self.step_index * self.dt_s,
+            observed=True,
+            predicted_state=state,
+            updated_state=state,
+            word=int(np.argmax(counts)),
+            theta=float("nan"),
+            discrete_abnormality=float("nan"),
+            effective_sample_size=float(self.n_particles),
+            resampled=False,
+        )
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, observation: FloatArray | None) -> StepResult:
+        """Advance one sampling period, with an observation (raw units, (d,)) or without (None).
+
+        Without an observation the filter only predicts: covariances grow by Q, weights are
+        unchanged, θ is NaN. The first observation initialises the particles.
+        """
+        self.step_index += 1
+        d = self.d
+        zn: FloatArray | None = None
+        if observation is not None:
+            z = np.asarray(observation, dtype=np.float64)
+            if z.shape != (d,):
+                raise MJPFError(f"expected an observation of shape ({d},), got {z.shape}")
+            if np.all(np.isfinite(z)):
+                zn = (z - self.model.bounds_low) / self.model.bounds_span
+        if not self.initialised:
+            if zn is None:
+                nan_state = np.full(2 * d, np.nan)
+                return StepResult(
+                    self.step_index, self.step_index * self.dt_s, False, nan_state, nan_state,
+                    -1, float("nan"), float("nan"), float(self.n_particles), False,
+                )  # fmt: skip
+            return self._initialise(zn)
+
+        prior_w = self.weights
+        # discrete prediction: sample the next word of every particle from its transition row
+        # (one uniform u per particle: u < ε jumps to a word drawn from the training frequencies
+        # with u / ε, otherwise (u - ε) / (1 - ε) picks from the particle's transition row)
+        eps = self.config.jump_probability
+        u = self.rng.random(self.n_particles)
+        jump = u < eps
+        u_row = np.where(jump, 0.0, (u - eps) / (1.0 - eps))
+        pos = np.searchsorted(self._trans_keys, self.words + u_row, side="right")
+        new_words = self._trans_cols[np.minimum(pos, self._trans_cols.size - 1)]
+        if np.any(jump):
+            picked = np.searchsorted(self._prior_cdf, u[jump] / eps, side="right")
+            new_words[jump] = np.minimum(picked, self._n_words - 1)
+        # Continuous prediction. With A = [[I, 0], [0, 0]] the prior is
+        # P⁻ = Q(w) + blockdiag(P_pp, 0): only the position block P_pp of the previous posterior
+        # is carried, so the table stores (u, d, d). Position recursions are computed once per
+        # distinct parent (pooled Q_pp) or per distinct (parent, word) pair (per-word Q_pp).
+        nw = self._n_words
+        if self._pooled and self.cov_table.shape[0] == 1:
+            pos_uniq = np.zeros(1, dtype=np.int64)
+            pos_inv = self.cov_id
+        else:
+            pos_key = self.cov_id if self._pooled else self.cov_id * nw + new_words
+            pos_uniq, pos_inv = np.unique(pos_key, return_inverse=True)
+        if self._pooled:
+            prior_pp = self.cov_table[pos_uniq] + self._q_pp[0]
+        else:
+            prior_pp = self.cov_table[pos_uniq // nw] + self._q_pp[pos_uniq % nw]
+        control = self._control[new_words]
+        prior_mean = np.empty_like(self.means)
+        prior_mean[:, :d] = self.means[:, :d] + control * self.dt_s
+        prior_mean[:, d:] = control
+        predicted = self._state_raw(prior_w @ prior_mean)
+
+        if zn is None:
+            self.words, self.means, self.cov_table, self.cov_id = (
+                new_words, prior_mean, prior_pp, pos_inv.astype(np.int64)
+            )  # fmt: skip
+            counts = np.bincount(new_words, weights=prior_w, minlength=nw)
+            return StepResult(
+                self.step_index, self.step_index * self.dt_s, False, predicted, predicted,
+                int(np.argmax(counts)), float("nan"), float("nan"),
+                float(1.0 / np.sum(prior_w**2)), False,
+            )  # fmt: skip
+
+        pu = joseph_position_update(prior_pp, self.obs_cov)
+        # With s = S⁻¹ y: K_p y = P⁻_pp s and K_v y = P⁻_vp s = Q_vp(w) s.
+        innovation = zn - prior_mean[:, :d]
+        if pos_uniq.size == 1:
+            whitened = innovation @ pu.innovation_precision[0]
+            pos_step = whitened @ prior_pp[0]
+        else:
+            whitened = np.einsum("nij,nj->ni", pu.innovation_precision[pos_inv], innovation)
+            pos_step = np.einsum("nij,nj->ni", prior_pp[pos_inv], whitened)
+        maha = np.einsum("ni,ni->n", innovation, whitened)
+        loglik = -0.5 * (maha + pu.innovation_logdet[pos_inv] + d * _LOG_2PI)
+        post_mean = np.empty_like(prior_mean)
+        post_mean[:, :d] = prior_mean[:, :d] + pos_step
+        post_mean[:, d:] = prior_mean[:, d:] + np.einsum(
+            "nij,nj->ni", self._q_vp[new_words], whitened
+        )
+
+        # θ: Bhattacharyya between N(H μ⁻, H P⁻ Hᵀ) and N(z, R); Σ = S / 2
+        log_term = 0.5 * (pu.innovation_logdet - d * np.log(2.0)) - 0.25 * (
+            pu.prior_logdet + self._obs_logdet
+        )
+        theta_i = hellinger_from_bhattacharyya(np.maximum(0.25 * maha + log_term[pos_inv], 0.0))
+        if self.config.aggregate is Aggregate.MINIMUM:
+            theta = float(np.min(theta_i))
+        else:
+            theta = float(prior_w @ theta_i)
+
+        predicted_words = np.bincount(new_words, weights=prior_w, minlength=nw).astype(np.float64)
+        support = self._normalise_log(self._word_log_support(zn))
+        discrete = symmetric_kl(predicted_words, support, self.config.kl_smoothing)
+
+        log_w = self.log_weights + loglik
+        log_w -= np.max(log_w)
+        log_w -= np.log(np.sum(np.exp(log_w)))
+        w = np.exp(log_w)
+        ess = float(1.0 / np.sum(w**2))
+        updated = self._state_raw(w @ post_mean)
+        word_mass = np.bincount(new_words, weights=w, minlength=self._n_words)
+        word = int(np.argmax(word_mass))
+
+        cov_id = pos_inv.astype(np.int64)
+        resampled = ess < self.config.resample_threshold * self.n_particles
+        if resampled:
+            idx = systematic_resample(w, self.rng)
+            new_words, post_mean, cov_id = new_words[idx], post_mean[idx], cov_id[idx]
+            w = np.full(self.n_particles, 1.0 / self.n_particles)
+            log_w = np.full(self.n_particles, -np.log(self.n_particles))
+        self.words, self.means, self.cov_table, self.cov_id = (
+            new_words, post_mean, pu.posterior_pp, cov_id
+        )  # fmt: skip
+        self.weights, self.log_weights = w, log_w
+        return StepResult(
+            self.step_index, self.step_index * self.dt_s, True, predicted, updated, word,
+            theta, discrete, ess, bool(resampled),
+        )  # fmt: skip
+
+    def particle_position_covs(self) -> FloatArray:
+        """Position block of every particle's current covariance, (n, d, d), normalised²."""
+        return self.cov_table[self.cov_id]
+
+    @property
+    def process_cov(self) -> FloatArray:
+        """The per-word Q (W, 2d, 2d) the filter actually uses (pooling and extra included)."""
+        return self._process_cov.copy()
+
+    def step_at(self, step: int, observation: FloatArray | None) -> list[StepResult]:
+        """Apply an observation stamped with step index ``step`` (k = round(t / dt_s)).
+
+        Steps between the last processed one and ``step`` are predicted without observation
+        (the packets were lost or are late); then ``step`` is processed with ``observation``.
+
+        Returns
+        -------
+        list of StepResult
+            One per step advanced, the gap steps first.
+
+        Raises
+        ------
+        LateObservationError
+            If ``step`` is not after the last processed step.
+        """
+        if step <= self.step_index:
+            raise LateObservationError(
+                f"expected a step after {self.step_index}, got {step}: the filter cannot go back"
+            )
+        results = [self.step(None) for _ in range(step - self.step_index - 1)]
+        results.append(self.step(observation))
+        return results
+
+    def step_at_time(self, time_s: float, observation: FloatArray | None) -> list[StepResult]:
+        """:meth:`step_at` for an observation time-stamped ``time_s`` (step 0 at t = 0 s).
+
+        The step index is ``round(time_s / dt_s)``; see :meth:`step_at` for gaps and errors.
+        """
+        return self.step_at(round(time_s / self.dt_s), observation)
+
+
+def systematic_resample(weights: FloatArray, rng: np.random.Generator) -> IntArray:
+    """Systematic resampling: indices of the particles kept, (n,) int array.
+
+    One uniform draw u0 ∈ [0, 1) from ``rng``; positions (u0 + i) / n; index = first particle
+    whose cumulative weight exceeds the position.
+    """
+    n = weights.shape[0]
+    positions = (rng.random() + np.arange(n)) / n
+    cdf = np.cumsum(weights)
+    cdf[-1] = 1.0
+    return np.minimum(np.searchsorted(cdf, positions, side="right"), n - 1).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Per-step arrays of :func:`run` (T = number of rows given).
+
+    Attributes
+    ----------
+    observed : (T,) bool array
+    predicted_state, updated_state : (T, 2d) float arrays, raw units (and per second)
+    word : (T,) int array
+    theta, discrete_abnormality : (T,) float arrays (NaN where not observed / initialising)
+    """
+
+    observed: NDArray[np.bool_]
+    predicted_state: FloatArray
+    updated_state: FloatArray
+    word: IntArray
+    theta: FloatArray
+    discrete_abnormality: FloatArray
+
+
+def run(
+    model: DBNModel,
+    observations: FloatArray,
+    n_particles: int,
+    rng: np.random.Generator,
+    config: MJPFConfig | None = None,
+) -> RunResult:
+    """Filter a whole series; rows containing NaN are treated as missing observations.
+
+    Parameters
+    ----------
+    model : DBNModel
+    observations : (T, d) float array, raw units, sampled at ``model.dt_s``
+    n_particles : int
+    rng : numpy Generator
+    config : MJPFConfig, optional
+
+    Returns
+    -------
+    RunResult
+    """
+    obs = np.asarray(observations, dtype=np.float64)
+    if obs.ndim != 2 or obs.shape[1] != model.n_columns:
+        raise MJPFError(f"expected (T, {model.n_columns}) observations, got {obs.shape}")
+    filt = MJPF(model, n_particles, rng, config)
+    results = [filt.step(row if np.all(np.isfinite(row)) else None) for row in obs]
+    fields: dict[str, Any] = {
+        "observed": np.array([r.observed for r in results], dtype=bool),
+        "predicted_state": np.array([r.predicted_state for r in results]),
+        "updated_state": np.array([r.updated_state for r in results]),
+        "word": np.array([r.word for r in results], dtype=np.int64),
+        "theta": np.array([r.theta for r in results]),
+        "discrete_abnormality": np.array([r.discrete_abnormality for r in results]),
+    }
+    return RunResult(**fields)
