@@ -183,9 +183,19 @@ def to_table(obj: Any) -> Any:
     return obj
 
 
-def describe(cls: type, path: str = "") -> list[tuple[str, str, Any, str]]:
-    """Rows (dotted key, type, default, doc) of every key of a section, recursively."""
-    rows: list[tuple[str, str, Any, str]] = []
+def rules_text(meta: Mapping[str, Any]) -> str:
+    """The validation rules of a field as text (``"> 0, ≤ 100"``, ``"one of a, b"``)."""
+    if meta.get("choices") is not None:
+        return "one of " + ", ".join(
+            f"{c:g}" if isinstance(c, float) else str(c) for c in meta["choices"]
+        )
+    symbols = {"gt": ">", "min": "≥", "lt": "<", "max": "≤"}
+    return ", ".join(f"{sym} {meta[key]:g}" for key, sym in symbols.items() if key in meta)
+
+
+def describe(cls: type, path: str = "") -> list[tuple[str, str, Any, str, str]]:
+    """Rows (dotted key, type, default, allowed values, doc) of every key, recursively."""
+    rows: list[tuple[str, str, Any, str, str]] = []
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         tp = hints[f.name]
@@ -193,6 +203,12 @@ def describe(cls: type, path: str = "") -> list[tuple[str, str, Any, str]]:
             rows.extend(describe(tp, join(path, f.name)))
         else:
             rows.append(
-                (join(path, f.name), type_name(tp), default_of(f), f.metadata.get("doc", ""))
+                (
+                    join(path, f.name),
+                    type_name(tp),
+                    default_of(f),
+                    rules_text(f.metadata),
+                    f.metadata.get("doc", ""),
+                )
             )
     return rows

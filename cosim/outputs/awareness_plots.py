@@ -25,7 +25,7 @@ def shade_abnormal(ax: plt.Axes, series: PairSeries) -> None:
 
 def plot_theta(curves: Curves, names: Sequence[str], threshold: float, out_dir: Path) -> Path:
     """``abnormality.png``: one panel per (observer, observed) pair."""
-    pairs = sorted(curves)
+    pairs = sorted(curves, key=lambda pair: (pair[1], pair[0] != pair[1], pair[0]))
     fig, axes = plt.subplots(len(pairs), 1, figsize=(11, 2.2 * len(pairs)), squeeze=False)
     for ax, pair in zip(axes[:, 0], pairs, strict=True):
         series, _ = curves[pair]
@@ -42,6 +42,7 @@ def plot_theta(curves: Curves, names: Sequence[str], threshold: float, out_dir: 
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("time (s)")
     axes[0, 0].legend(loc="upper left", fontsize=7)
+    fig.tight_layout()
     path = out_dir / "abnormality.png"
     save_figure(fig, path)
     return path

@@ -142,3 +142,12 @@ def test_emergency_stop_motion_at_system_level() -> None:
     abnormal = cols["abnormal"]
     assert abnormal[leader].any() and abnormal[follower].any()
     assert t[leader & abnormal].min() >= ped_s
+
+
+def test_ideal_radio_delivers_everything_after_airtime_and_propagation() -> None:
+    sim = simulate("parked_pair.toml", "scenario.duration_s=10", "radio.ideal=true")
+    rec = sim.log.receptions()
+    assert rec["rx_time_s"].size == 2 * 100
+    assert not np.isnan(rec["rx_time_s"]).any()
+    delay = rec["rx_time_s"] - rec["created_s"]
+    np.testing.assert_allclose(delay, airtime_s(74, 18.0) + 150.0 / C_MPS, rtol=0, atol=1e-12)
