@@ -134,11 +134,23 @@ def load_models(model_dir: Path, origin: str = "model_dir") -> ModelSet:
     return ModelSet(names, tuple(models), columns, origin)
 
 
+def learning_code_digest() -> str:
+    """Hash of the learning code's source, so a changed learner never reuses a stale cache."""
+    import agents.learning
+
+    digest = hashlib.sha256()
+    for path in sorted(Path(agents.learning.__file__).parent.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def cache_key(training: Scenario, awareness: AwarenessSection) -> str:
-    """Hash of everything a learned model set depends on."""
+    """Hash of everything a learned model set depends on (inputs, parameters and code)."""
     content: dict[str, Any] = {
         "format_version": FORMAT_VERSION,
         "cosim_version": cosim.__version__,
+        "learning_code": learning_code_digest(),
         "training": training.to_table(),
         "learning": {
             "observe": list(awareness.observe),

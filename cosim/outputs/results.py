@@ -79,7 +79,7 @@ def write_run(done: CompletedRun, out_dir: Path, summary: Mapping[str, Any]) -> 
     atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
     write_csv(out_dir / "samples.csv", with_names(sim.samples.columns(), sim.names, "vehicle"))
     receptions = sim.log.receptions()
-    write_csv(out_dir / "frames.csv", receptions)
+    write_csv(out_dir / "frames.csv", with_cause_names(receptions))
     write_csv(out_dir / "transmissions.csv", sim.log.frames())
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
     plot_communication(receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir)
@@ -125,6 +125,21 @@ def write_awareness(done: CompletedRun, out_dir: Path) -> None:
     threshold = sim.scenario.awareness.threshold
     plot_theta(curves, sim.names, threshold, out_dir)
     plot_roc(curves, sim.names, out_dir)
+
+
+def with_cause_names(columns: Mapping[str, Any]) -> dict[str, Any]:
+    """Columns with a readable ``cause_name`` after the numeric ``cause``."""
+    import numpy as np
+
+    from channel.protocols import LossCause
+
+    names = {c.value: c.name.lower() for c in LossCause}
+    out: dict[str, Any] = {}
+    for col, values in columns.items():
+        out[col] = values
+        if col == "cause":
+            out["cause_name"] = np.asarray([names[int(v)] for v in values], dtype=object)
+    return out
 
 
 def with_names(columns: Mapping[str, Any], names: tuple[str, ...], key: str) -> dict[str, Any]:
