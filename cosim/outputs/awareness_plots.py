@@ -60,7 +60,8 @@ def plot_roc(curves: Curves, names: Sequence[str], out_dir: Path) -> Path:
     ax.set_xlabel("false positive rate")
     ax.set_ylabel("true positive rate")
     ax.set_title("ROC per (observer, observed)")
-    ax.legend(loc="lower right", fontsize=7)
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(loc="lower right", fontsize=7)
     ax.grid(True, alpha=0.3)
     path = out_dir / "roc.png"
     save_figure(fig, path)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -10,7 +11,10 @@ from cosim.errors import ScenarioError
 from cosim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+SCENARIOS = sorted(
+    p for p in (ROOT / "scenarios").glob("*.toml") if "sweep" not in tomllib.loads(p.read_text())
+)
+"""Every scenario file (sweep files, with a [sweep] table, have their own tests)."""
 
 
 def write(tmp_path: Path, text: str) -> Path:

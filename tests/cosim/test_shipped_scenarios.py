@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,10 @@ from cosim.api import run
 from cosim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
+SCENARIOS = sorted(
+    p for p in (ROOT / "scenarios").glob("*.toml") if "sweep" not in tomllib.loads(p.read_text())
+)
+"""Every scenario file (sweep files, with a [sweep] table, have their own tests)."""
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
