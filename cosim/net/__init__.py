@@ -1,0 +1,1 @@
+"""IEEE 802.11p MAC/PHY: PHY timing, EDCA stations, the shared medium and the frame log."""

@@ -191,7 +191,11 @@ class FrameLog:
         rx_power_dbm: NDArray[np.float64],
         sinr_db: NDArray[np.float64],
     ) -> None:
-        """Append one row per receiver of ``frame`` (all arrays shape (n,))."""
+        """Append one row per receiver of ``frame`` (all arrays shape (n,)).
+
+        The arrays are buffered by reference and copied into the columns in batches of
+        256 frames: do not modify them after the call.
+        """
         n = receiver.shape[0]
         if n == 0:
             return

@@ -33,25 +33,33 @@ class SenderLinks:
 
     Attributes
     ----------
+    sender : int
+        Index of the sender.
     receivers : ndarray of intp, shape (n,)
         Candidate receivers (sorted indices, sender excluded).
     distance_m, delay_s, mean_rx_dbm, mean_rx_mw : ndarray, shape (n,)
         Distance (m), propagation delay d/c (s) and mean received power before fading (dBm,
-        and mW).
-    out_of_range : ndarray of intp, shape (m,)
-        The other stations (outside the cut-off), sender excluded.
-    out_distance_m, out_mean_rx_dbm : ndarray, shape (m,)
-        Their distance (m) and mean received power (dBm).
+        and mW) of the candidates.
+    all_distance_m, all_mean_rx_dbm : ndarray, shape (N,)
+        The same for every station (the sender's own entry is meaningless).
+    within : ndarray of bool, shape (N,)
+        Candidate mask.
     """
 
+    sender: int
     receivers: IntArray
     distance_m: FloatArray
     delay_s: FloatArray
     mean_rx_dbm: FloatArray
     mean_rx_mw: FloatArray
-    out_of_range: IntArray
-    out_distance_m: FloatArray
-    out_mean_rx_dbm: FloatArray
+    all_distance_m: FloatArray
+    all_mean_rx_dbm: FloatArray
+    within: NDArray[np.bool_]
+
+    def out_of_range(self) -> IntArray:
+        """The stations outside the cut-off, sender excluded (sorted indices)."""
+        out = np.flatnonzero(~self.within)
+        return out[out != self.sender]
 
 
 class LinkTable:
@@ -124,19 +132,19 @@ class LinkTable:
         mean_dbm = np.asarray(gain_db, dtype=np.float64) + self._tx_power_dbm[sender]
         within = mean_dbm >= self._cutoff_dbm
         within[sender] = False
-        outside = ~within
-        outside[sender] = False
         cand = np.flatnonzero(within)
-        out = np.flatnonzero(outside)
+        cand_dist = dist[cand]
+        cand_dbm = mean_dbm[cand]
         found = SenderLinks(
+            sender,
             cand,
-            dist[cand],
-            dist[cand] / SPEED_OF_LIGHT_MPS,
-            mean_dbm[cand],
-            np.power(10.0, mean_dbm[cand] / 10.0),
-            out,
-            dist[out],
-            mean_dbm[out],
+            cand_dist,
+            cand_dist / SPEED_OF_LIGHT_MPS,
+            cand_dbm,
+            np.power(10.0, cand_dbm / 10.0),
+            dist,
+            mean_dbm,
+            within,
         )
         self._cache[sender] = found
         return found

@@ -31,6 +31,7 @@ IntArray = NDArray[np.intp]
 _HALF_DUPLEX = np.int8(LossCause.HALF_DUPLEX)
 _NOT_SYNCHRONISED = np.int8(LossCause.NOT_SYNCHRONISED)
 _BELOW = np.int8(LossCause.BELOW_SENSITIVITY)
+_INTERFERENCE = np.int8(LossCause.INTERFERENCE)
 _NONE: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
 
 
@@ -114,6 +115,9 @@ class Medium:
         Where frames and receptions are recorded.
     on_deliver : callable, optional
         ``on_deliver(frame, receiver_index, rx_time_s)`` for each decoded frame, at its arrival.
+    capture_threshold_db : float, optional
+        Frame capture (off by default): a receiver decoding a frame switches to a new one that
+        arrives at least this much stronger (dB); the first is then lost (``INTERFERENCE``).
     """
 
     def __init__(
@@ -132,6 +136,7 @@ class Medium:
         min_distance_m: float = 1.0,
         log: FrameLog | None = None,
         on_deliver: DeliverCallback | None = None,
+        capture_threshold_db: float | None = None,
     ) -> None:
         power = np.asarray(tx_power_dbm, dtype=np.float64)
         if power.ndim != 1 or power.size == 0 or not np.all(np.isfinite(power)):
@@ -158,6 +163,12 @@ class Medium:
         self.min_distance_m = float(min_distance_m)
         self.log = log
         self.on_deliver = on_deliver
+        if capture_threshold_db is not None and not math.isfinite(capture_threshold_db):
+            raise MediumConfigError(
+                "capture_threshold_db must be a finite dB value or None, got "
+                f"{capture_threshold_db!r}"
+            )
+        self.capture_threshold_db = capture_threshold_db
         self._links = LinkTable(
             positions_m, path_loss, self.freq_hz, power, self.cutoff_dbm, self.min_distance_m
         )
@@ -312,6 +323,8 @@ class Medium:
             locks = lockable & ~already
             locked[locks] = fid
             self._locked[cand[locks]] = fid
+            if self.capture_threshold_db is not None:
+                self._capture(fid, cand, rx_dbm, lockable & already, locked, status)
 
             interference = power - rx_mw
             interference[count == 1] = 0.0
@@ -341,6 +354,32 @@ class Medium:
 
         end = self.env.timeout(airtime, value=fid)
         end.callbacks.append(self._end_transmission)
+
+    def _capture(
+        self,
+        fid: int,
+        cand: IntArray,
+        rx_dbm: FloatArray,
+        contested: NDArray[np.bool_],
+        locked: NDArray[np.int64],
+        status: NDArray[np.int8],
+    ) -> None:
+        """Frame capture: re-lock receivers where the new frame is stronger by the threshold.
+
+        The frame they were decoding is then lost there as ``INTERFERENCE``.
+        """
+        margin_db = cast(float, self.capture_threshold_db)
+        for k in np.flatnonzero(contested).tolist():
+            old = self._on_air[int(locked[k])]
+            r = int(cand[k])
+            j = int(np.searchsorted(old.links.receivers, r))
+            if rx_dbm[k] >= old.rx_power_dbm[j] + margin_db:
+                if old.status[j] == 0:
+                    old.status[j] = _INTERFERENCE
+                    old.touched = True
+                status[k] = 0
+                locked[k] = fid
+                self._locked[r] = fid
 
     # --- transmission end ---------------------------------------------------------------------
 
@@ -403,13 +442,14 @@ class Medium:
             self.log.add_receptions(
                 frame, cand, rx_time, cause, links.distance_m, on_air.rx_power_dbm, outcome.sinr_db
             )
-            if self.log.log_out_of_range and links.out_of_range.shape[0]:
-                m = links.out_of_range.shape[0]
+            out = links.out_of_range() if self.log.log_out_of_range else _NONE
+            if out.shape[0]:
+                m = out.shape[0]
                 nan = np.full(m, np.nan)
                 below = np.full(m, _BELOW, dtype=np.int8)
-                out_dbm = links.out_mean_rx_dbm + on_air.fade_db[links.out_of_range]
+                out_dbm = links.all_mean_rx_dbm[out] + on_air.fade_db[out]
                 self.log.add_receptions(
-                    frame, links.out_of_range, nan, below, links.out_distance_m, out_dbm, nan
+                    frame, out, nan, below, links.all_distance_m[out], out_dbm, nan
                 )
 
         if self.on_deliver is not None and np.any(decoded):

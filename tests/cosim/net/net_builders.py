@@ -52,6 +52,7 @@ def make_network(
     queue_limit: int = 16,
     log_out_of_range: bool = False,
     freq_hz: float = 5.9e9,
+    capture_threshold_db: float | None = None,
 ) -> Network:
     """A medium and one station per row of ``positions_m`` (parked), all streams from ``seed``."""
     pos = np.asarray(positions_m, dtype=np.float64)
@@ -79,6 +80,7 @@ def make_network(
         cutoff_dbm=cutoff_dbm,
         log=log,
         on_deliver=deliver,
+        capture_threshold_db=capture_threshold_db,
     )
     acs = [access_category] * n if isinstance(access_category, str) else access_category
     stations = [

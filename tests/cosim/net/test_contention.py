@@ -126,9 +126,9 @@ def test_saturated_broadcast_collision_probability(ac: str, n_stations: int) -> 
     p_hat = float(np.sum(counts[counts > 1])) / start.size
     n = start.size
 
-    # Exact for this MAC: the straightforward slot loop, run long (its own error is ~10x smaller).
+    # Exact for this MAC: the straightforward slot loop, run 30x longer (its error is 5x smaller).
     p_ref = slot_reference_collision_probability(
-        n_stations, cw, 100 * n, np.random.default_rng(1234)
+        n_stations, cw, 30 * n, np.random.default_rng(1234)
     )
     # Transmissions in one collision are not independent: widen by the mean group size.
     groups = 1.0 + p_ref

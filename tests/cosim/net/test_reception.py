@@ -125,6 +125,35 @@ def test_a_much_stronger_frame_survives_a_weak_overlapping_one_under_the_thresho
     assert rx["cause"][k] == LossCause.NONE
 
 
+@pytest.mark.parametrize("capture_db", [None, 5.0, 15.0])
+def test_frame_capture_switches_to_a_much_stronger_later_frame_only_when_enabled(
+    capture_db: float | None,
+) -> None:
+    # B is 10 dB stronger than A at R and hidden from A; B starts while R decodes A.
+    pos = np.array([[0.0, 0.0], [300.0, 0.0], [300.0 + 300.0 * 10 ** (-10 / 40), 0.0]])
+    net = make_network(
+        pos,
+        path_loss=("log_distance", STEEP),
+        rate_mbps=6.0,
+        tx_power_dbm=30.0,
+        capture_threshold_db=capture_db,
+    )
+    a = net.send_at(0.3, 0)
+    b = net.send_at(0.3 + 20e-6, 2)
+    net.env.run(until=1.0)
+    rx = net.log.receptions()
+    fa, fb = a[0], b[0]
+    assert fa is not None and fb is not None and fb.tx_start_s < fa.tx_end_s
+    at_r = rx["receiver"] == 1
+    cause_a = rx["cause"][at_r & (rx["frame_id"] == fa.frame_id)][0]
+    cause_b = rx["cause"][at_r & (rx["frame_id"] == fb.frame_id)][0]
+    assert cause_a == LossCause.INTERFERENCE
+    if capture_db is not None and capture_db <= 10.0:
+        assert cause_b == LossCause.NONE  # re-locked on B: SIR +10 dB beats 3.1 dB at 6 Mbps
+    else:
+        assert cause_b == LossCause.NOT_SYNCHRONISED
+
+
 def test_stations_beyond_the_cutoff_are_neither_receivers_nor_interferers() -> None:
     pos = np.array([[0.0, 0.0], [100.0, 0.0], [5000.0, 0.0]])
     friis = build("path_loss", "friis", {})
