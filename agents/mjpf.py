@@ -193,6 +193,8 @@ class MJPF:
             pooled_pp = np.einsum("w,wij->ij", share, self._process_cov[:, :d, :d])
             self._process_cov[:, :d, :d] = pooled_pp
         self._process_cov[:, np.arange(d), np.arange(d)] += extra
+        if cfg.position_noise is PositionNoise.POOLED:
+            shrink_cross_covariance(self._process_cov, d)
         self._pooled = cfg.position_noise is PositionNoise.POOLED
         self._q_pp = np.ascontiguousarray(self._process_cov[:, :d, :d])
         self._q_vp = np.ascontiguousarray(self._process_cov[:, d:, :d])
@@ -440,6 +442,25 @@ class MJPF:
         The step index is ``round(time_s / dt_s)``; see :meth:`step_at` for gaps and errors.
         """
         return self.step_at(round(time_s / self.dt_s), observation)
+
+
+def shrink_cross_covariance(process_cov: FloatArray, d: int) -> None:
+    """Scale each word's position–rate block so its whole Q stays positive semi-definite.
+
+    Pooling the position block over words while each word keeps its own rate and cross
+    blocks can leave Q indefinite. With L_p, L_v the Cholesky factors of the position and rate
+    blocks, Q is PSD iff ‖L_v⁻¹ Q_vp L_p⁻ᵀ‖₂ ≤ 1; where it is larger the cross block is scaled
+    down to that bound (in place, shape (W, 2d, 2d)).
+    """
+    l_p = np.linalg.cholesky(process_cov[:, :d, :d])
+    l_v = np.linalg.cholesky(process_cov[:, d:, d:])
+    cross = process_cov[:, d:, :d]
+    whitened = np.linalg.solve(l_v, cross)  # L_v⁻¹ Q_vp
+    whitened = np.linalg.solve(l_p, whitened.transpose(0, 2, 1)).transpose(0, 2, 1)
+    norm = np.linalg.norm(whitened, ord=2, axis=(1, 2))
+    scale = np.where(norm > 1.0, (1.0 - 1e-9) / np.maximum(norm, 1e-300), 1.0)
+    process_cov[:, d:, :d] *= scale[:, None, None]
+    process_cov[:, :d, d:] *= scale[:, None, None]
 
 
 def systematic_resample(weights: FloatArray, rng: np.random.Generator) -> IntArray:

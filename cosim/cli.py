@@ -11,6 +11,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from agents.vehicle import VehicleConfigError
+from channel.errors import ChannelParameterError
 from cosim.errors import CosimError, ScenarioError
 
 EXIT_OK = 0
@@ -77,6 +79,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (VehicleConfigError, ChannelParameterError) as exc:
+        # validation checks these first; this is the net under combinations it cannot foresee
+        print(f"error: {getattr(args, 'scenario', '')}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
 

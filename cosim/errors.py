@@ -44,3 +44,7 @@ class OutputExistsError(CosimError):
 
 class ModelFileError(CosimError):
     """A saved model could not be used for this scenario."""
+
+
+class TrainingError(CosimError):
+    """The training scenario does not give the learner what it needs."""

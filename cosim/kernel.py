@@ -32,7 +32,7 @@ from cosim.net.medium import Medium
 from cosim.net.station import Station
 from cosim.recorders import Sample, SampleRecorder
 from cosim.scenario import Scenario
-from cosim.seeds import Purpose, Streams
+from cosim.seeds import Purpose, Role, Streams
 from cosim.worlds import build_world
 
 logger = logging.getLogger(__name__)
@@ -63,11 +63,15 @@ class Simulation:
     world : World, optional
         Use this world instead of building one from ``scenario.mobility`` (e.g. a replayed
         trace, to measure the network alone).
+    role : Role
+        ``Role.TRAINING`` when the run produces training data (its own random streams).
     """
 
-    def __init__(self, scenario: Scenario, world: World | None = None) -> None:
+    def __init__(
+        self, scenario: Scenario, world: World | None = None, role: Role = Role.RUN
+    ) -> None:
         self.scenario = scenario
-        self.streams = Streams(scenario.scenario.seed)
+        self.streams = Streams(scenario.scenario.seed, role)
         self.env = simpy.Environment()
         self.world: World = world if world is not None else build_world(scenario)
         self.names = tuple(self.world.names)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import re
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -20,6 +21,9 @@ from cosim.channel_config import ChannelConfig, build_channel_config
 from cosim.errors import Problem, ScenarioError
 from cosim.overrides import apply_overrides
 from cosim.schema import build_section, to_table, unknown_key
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+"""A run name is also a directory name: no separators, no leading dot."""
 
 ACCESS_CATEGORIES = ("AC_BK", "AC_BE", "AC_VI", "AC_VO")
 
@@ -33,7 +37,9 @@ def meta(doc: str, **rules: Any) -> dict[str, Any]:
 class ScenarioSection:
     """``[scenario]``: identity, seed and length of the run."""
 
-    name: str = field(default="", metadata=meta("run name (default: the file's stem)"))
+    name: str = field(
+        default="", metadata=meta("run name (default: the file's stem); letters, digits, - _ .")
+    )
     description: str = field(default="", metadata=meta("free text"))
     seed: int = field(default=1, metadata=meta("root seed of numpy.random.SeedSequence", min=0))
     duration_s: float = field(
@@ -58,11 +64,16 @@ class RadioSection:
         default="AC_VO", metadata=meta("EDCA access category", choices=ACCESS_CATEGORIES)
     )
     ed_threshold_dbm: float = field(
-        default=-65.0, metadata=meta("energy-detection carrier-sense threshold (dBm)", max=0.0)
+        default=-65.0,
+        metadata=meta("energy-detection carrier-sense threshold (dBm)", min=-120.0, max=0.0),
     )
     cutoff_dbm: float = field(
         default=-110.0,
-        metadata=meta("mean power below which a station is neither receiver nor interferer (dBm)"),
+        metadata=meta(
+            "mean power below which a station is neither receiver nor interferer (dBm)",
+            min=-200.0,
+            max=0.0,
+        ),
     )
     queue_limit: int = field(default=16, metadata=meta("frames a station's queue holds", min=1))
     ideal: bool = field(
@@ -335,6 +346,11 @@ def validate_table(
 def cross_checks(sections: Mapping[str, Any]) -> list[Problem]:
     """Rules that involve more than one key."""
     problems: list[Problem] = []
+    name = sections["scenario"].name
+    if name and not NAME_PATTERN.fullmatch(name):
+        problems.append(
+            Problem("scenario.name", f"{name!r}: expected letters, digits, '-', '_' or '.' only")
+        )
     mobility: MobilitySection = sections["mobility"]
     profile = mobility.follower.speed_profile
     times = [t for t, _ in profile] if all(p is not None and len(p) == 2 for p in profile) else []

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -83,7 +84,10 @@ def coerce(value: Any, tp: Any, path: str, problems: list[Problem]) -> Any:
             return value
     elif tp is float:
         if isinstance(value, int | float) and not isinstance(value, bool):
-            return float(value)
+            if math.isfinite(value):
+                return float(value)
+            problems.append(Problem(path, f"expected a finite number, got {value!r}"))
+            return None
     elif tp is str:
         if isinstance(value, str):
             return value

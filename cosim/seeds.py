@@ -1,8 +1,10 @@
 """One scenario seed → one independent ``numpy.random.Generator`` per part of the run.
 
 Every stream is a child of ``SeedSequence(seed)`` addressed by a fixed spawn key
-``(purpose, index)``, so adding a new purpose or vehicle never changes the streams the others get,
-and the order in which parts ask for their streams does not matter.
+``(role, purpose, index)``, so adding a new purpose or vehicle never changes the streams the
+others get, and the order in which parts ask for their streams does not matter. The role keeps a
+training run's streams apart from an evaluation run's even when the two scenarios share a seed
+(otherwise a test run would replay the training data's sensor noise).
 """
 
 from __future__ import annotations
@@ -10,6 +12,13 @@ from __future__ import annotations
 import enum
 
 import numpy as np
+
+
+class Role(enum.IntEnum):
+    """Which kind of run the streams are for (the first element of every spawn key)."""
+
+    RUN = 0
+    TRAINING = 1
 
 
 class Purpose(enum.IntEnum):
@@ -32,15 +41,18 @@ class Streams:
     ----------
     seed : int
         The scenario's root seed (≥ 0).
+    role : Role
+        A run to evaluate, or the run that produces training data.
     """
 
-    def __init__(self, seed: int) -> None:
+    def __init__(self, seed: int, role: Role = Role.RUN) -> None:
         self.seed = int(seed)
+        self.role = Role(role)
         self._root = np.random.SeedSequence(self.seed)
 
     def sequence(self, purpose: Purpose, *index: int) -> np.random.SeedSequence:
         """The child ``SeedSequence`` of ``(purpose, *index)``."""
-        key = (*self._root.spawn_key, int(purpose), *(int(i) for i in index))
+        key = (*self._root.spawn_key, int(self.role), int(purpose), *(int(i) for i in index))
         return np.random.SeedSequence(self._root.entropy, spawn_key=key)
 
     def generator(self, purpose: Purpose, *index: int) -> np.random.Generator:

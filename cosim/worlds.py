@@ -87,10 +87,14 @@ def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldCon
 
 
 def mobility_problems(mobility: MobilitySection) -> list[Problem]:
-    """Problems the agents' own checks find in a mobility table, with scenario dotted keys."""
+    """Problems the agents' own checks find in a mobility table, with scenario dotted keys.
+
+    The world is built (a few milliseconds) because some checks, such as a platoon longer
+    than the lap, need the track.
+    """
     keys = PARKED_KEYS if mobility.kind == "parked" else TRACK_KEYS
     try:
-        world_config(mobility)
+        build_agents_world(world_config(mobility))  # some checks need the built track
     except VehicleConfigError as exc:
         return [Problem(dotted_key(key, keys), msg) for key, msg in exc.problems]
     return []

@@ -72,33 +72,43 @@ class SharedAbnormality:
 class LinkEstimator:
     """A vehicle's estimate of its links from what it hears (for the adaptive strategy).
 
-    Loss ratio per neighbour from the gaps in the sample indices of its frames received over the
-    last ``window`` indices; distance from the neighbour's last reported position.
+    Every vehicle samples at the same rate, so by its own sample ``k`` a neighbour has sent its
+    samples up to about ``k`` too: the loss ratio of a neighbour is the share of its samples
+    ``k − window .. k − 1`` that never arrived — a neighbour never heard at all counts as lost
+    entirely. The distance uses the neighbour's last reported position.
+
+    Parameters
+    ----------
+    n_vehicles : int
+        Vehicles in the platoon (all known to each other).
+    window : int
+        Samples the loss ratio is estimated over.
     """
 
     def __init__(self, n_vehicles: int, window: int) -> None:
         self.window = window
-        self.heard: list[deque[int]] = [deque() for _ in range(n_vehicles)]
+        self.heard: list[deque[int]] = [deque(maxlen=2 * window) for _ in range(n_vehicles)]
         self.position_m: list[tuple[float, float] | None] = [None] * n_vehicles
 
     def hear(self, sender: int, index: int, position_m: tuple[float, float] | None) -> None:
         """Record a frame of ``sender`` carrying sample ``index`` (and its position, if any)."""
-        heard = self.heard[sender]
-        heard.append(index)
-        while heard and heard[0] <= index - self.window:
-            heard.popleft()
+        self.heard[sender].append(index)
         if position_m is not None:
             self.position_m[sender] = position_m
 
-    def worst_loss_ratio(self, own: int) -> float:
-        """Largest estimated loss ratio over the neighbours heard so far (0 if none)."""
-        worst = 0.0
-        for j, heard in enumerate(self.heard):
-            if j == own or not heard:
-                continue
-            expected = min(self.window, heard[-1] - heard[0] + 1)
-            worst = max(worst, 1.0 - len(heard) / expected)
-        return worst
+    def loss_ratio(self, neighbour: int, own_index: int) -> float:
+        """Estimated loss ratio from ``neighbour`` over the window before ``own_index``."""
+        expected = min(self.window, own_index)
+        if expected == 0:
+            return 0.0
+        first = own_index - expected
+        got = sum(1 for k in self.heard[neighbour] if first <= k < own_index)
+        return max(0.0, 1.0 - got / expected)
+
+    def worst_loss_ratio(self, own: int, own_index: int) -> float:
+        """Largest estimated loss ratio over all neighbours."""
+        ratios = [self.loss_ratio(j, own_index) for j in range(len(self.heard)) if j != own]
+        return max(ratios, default=0.0)
 
     def farthest_m(self, own: int, own_position_m: tuple[float, float]) -> float:
         """Distance to the farthest neighbour whose position is known (0 if none)."""
@@ -261,7 +271,7 @@ class AwarenessBank:
             return False
         links = self.links[i]
         good = (
-            links.worst_loss_ratio(i) < self.awareness.adaptive_loss_ratio
+            links.worst_loss_ratio(i, index) < self.awareness.adaptive_loss_ratio
             and links.farthest_m(i, position_m) < self.awareness.adaptive_distance_m
         )
         return good or index % self.awareness.adaptive_probe_every == 0

@@ -19,12 +19,19 @@ from typing import Any
 import numpy as np
 
 import cosim
-from agents.learning import FORMAT_VERSION, DBNModel, GNGConfig, ModelFormatError, TrainConfig
+from agents.learning import (
+    FORMAT_VERSION,
+    DBNModel,
+    GNGConfig,
+    LearningError,
+    ModelFormatError,
+    TrainConfig,
+)
 from agents.learning import train as train_dbn
-from cosim.errors import ModelFileError
+from cosim.errors import ModelFileError, TrainingError
 from cosim.outputs.atomic import atomic_write_text, staged_directory
 from cosim.scenario import OBSERVABLE, AwarenessSection, Scenario, load_scenario
-from cosim.seeds import Purpose, Streams
+from cosim.seeds import Purpose, Role, Streams
 
 logger = logging.getLogger(__name__)
 
@@ -69,7 +76,7 @@ def training_series(training: Scenario) -> dict[str, np.ndarray]:
     """Simulate the training scenario; each vehicle's observations, shape (T, 4) (raw units)."""
     from cosim.kernel import Simulation  # the kernel imports this module's users
 
-    sim = Simulation(training)
+    sim = Simulation(training, role=Role.TRAINING)
     sim.run()
     return {name: sim.samples.observations(i)[1] for i, name in enumerate(sim.names)}
 
@@ -79,19 +86,34 @@ def train_models(training: Scenario, awareness: AwarenessSection) -> ModelSet:
     config = train_config(awareness)
     columns = [OBSERVABLE.index(c) for c in awareness.observe]
     dt_s = 1.0 / training.traffic.sample_rate_hz
-    streams = Streams(training.scenario.seed)
+    streams = Streams(training.scenario.seed, Role.TRAINING)
     series = training_series(training)
     models = []
     for i, (name, observations) in enumerate(series.items()):
         logger.info("learning the DBN of %s from %d samples", name, observations.shape[0])
         rng = streams.generator(Purpose.TRAINING, i)
-        models.append(train_dbn(observations[:, columns], dt_s, config, rng))
+        try:
+            models.append(train_dbn(observations[:, columns], dt_s, config, rng))
+        except LearningError as exc:
+            raise TrainingError(
+                f"{training.source}: cannot learn the DBN of {name}: {exc}"
+            ) from None
     return ModelSet(tuple(series), tuple(models), tuple(awareness.observe), "trained")
 
 
-def save_models(models: ModelSet, out_dir: Path, *, force: bool = False, key: str = "") -> None:
-    """Write a model set to ``out_dir`` atomically (refused if it holds results, unless force)."""
-    with staged_directory(out_dir, force=force) as staging:
+def save_models(
+    models: ModelSet,
+    out_dir: Path,
+    *,
+    force: bool = False,
+    key: str = "",
+    keep_existing: bool = False,
+) -> None:
+    """Write a model set to ``out_dir`` atomically (refused if it holds results, unless force).
+
+    ``keep_existing`` is for the cache: a set another process published first is kept.
+    """
+    with staged_directory(out_dir, force=force, keep_existing=keep_existing) as staging:
         for name, model in zip(models.names, models.models, strict=True):
             model.save(staging / f"{name}.npz")
         manifest = {
@@ -134,24 +156,35 @@ def load_models(model_dir: Path, origin: str = "model_dir") -> ModelSet:
     return ModelSet(names, tuple(models), columns, origin)
 
 
-def learning_code_digest() -> str:
-    """Hash of the learning code's source, so a changed learner never reuses a stale cache."""
-    import agents.learning
+TRAINING_SECTIONS = ("scenario", "traffic", "sensing", "mobility")
+"""The parts of a training scenario the training data depend on (not its radio or channel)."""
 
+TRAINING_CODE = ("cosim/kernel.py", "cosim/recorders.py", "cosim/seeds.py", "cosim/worlds.py")
+"""Co-simulation modules the training data come from, besides the whole agents package."""
+
+
+def training_code_digest() -> str:
+    """Hash of the code that makes training data and learns from it (agents, kernel, seeds)."""
+    import agents
+
+    root = Path(agents.__file__).resolve().parents[1]
+    files = sorted((root / "agents").rglob("*.py")) + [root / name for name in TRAINING_CODE]
     digest = hashlib.sha256()
-    for path in sorted(Path(agents.learning.__file__).parent.glob("*.py")):
-        digest.update(path.name.encode())
+    for path in files:
+        digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
 def cache_key(training: Scenario, awareness: AwarenessSection) -> str:
     """Hash of everything a learned model set depends on (inputs, parameters and code)."""
+    table = training.to_table()
+    scenario = {k: v for k, v in table["scenario"].items() if k not in ("name", "description")}
     content: dict[str, Any] = {
         "format_version": FORMAT_VERSION,
         "cosim_version": cosim.__version__,
-        "learning_code": learning_code_digest(),
-        "training": training.to_table(),
+        "code": training_code_digest(),
+        "training": {**{name: table[name] for name in TRAINING_SECTIONS}, "scenario": scenario},
         "learning": {
             "observe": list(awareness.observe),
             "state_nodes": awareness.state_nodes,
@@ -177,7 +210,7 @@ def obtain_models(scenario: Scenario) -> ModelSet:
         else:
             logger.info("no cached models for %s: training", training.source)
             models = train_models(training, awareness)
-            save_models(models, cached, force=True, key=key)
+            save_models(models, cached, key=key, keep_existing=True)
     check_compatible(models, scenario)
     return models
 

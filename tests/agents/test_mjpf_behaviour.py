@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.mjpf import MJPF, LateObservationError, MJPFConfig, MJPFError, run
+from agents.mjpf import MJPF, LateObservationError, MJPFConfig, MJPFError, PositionNoise, run
 from tests.agents.learning.synthetic import standard_scenario
 
 
@@ -105,3 +105,14 @@ def test_mjpf_rejects_bad_input() -> None:
         f.step(np.zeros(3))
     with pytest.raises(MJPFError):
         run(sc.model, np.zeros((5, 3)), 10, np.random.default_rng(0))
+
+
+def test_every_words_process_noise_is_a_covariance() -> None:
+    """Pooling the position block must not leave any word's Q indefinite."""
+    model = standard_scenario().model
+    raw = np.asarray(model.word_process_cov)
+    for config in (MJPFConfig(), MJPFConfig(position_noise=PositionNoise.WORD)):
+        q = MJPF(model, 10, np.random.default_rng(0), config).process_cov
+        assert np.linalg.eigvalsh(q).min() >= -1e-12
+        d = model.n_columns
+        np.testing.assert_array_equal(q[:, d:, d:], raw[:, d:, d:])  # rate blocks untouched

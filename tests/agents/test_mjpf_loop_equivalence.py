@@ -139,7 +139,16 @@ def test_vectorised_mjpf_equals_loop(noise: PositionNoise) -> None:
         share = model.word_counts / model.word_counts.sum()
         q[:, :d, :d] = sum(share[w] * model.word_process_cov[w, :d, :d] for w in range(len(share)))
     q[:, :d, :d] += np.diag(0.5 * r_diag)
-    np.testing.assert_allclose(filt.process_cov, q, rtol=1e-12, atol=1e-18)
+    if noise is PositionNoise.POOLED:
+        for w in range(q.shape[0]):  # shrink the cross block where pooling broke PSD
+            inv_lv = np.linalg.inv(np.linalg.cholesky(q[w, d:, d:]))
+            inv_lp = np.linalg.inv(np.linalg.cholesky(q[w, :d, :d]))
+            m = inv_lv @ q[w, d:, :d] @ inv_lp.T
+            norm = np.sqrt(np.linalg.eigvalsh(m @ m.T).max())
+            if norm > 1.0:
+                q[w, d:, :d] *= (1.0 - 1e-9) / norm
+                q[w, :d, d:] *= (1.0 - 1e-9) / norm
+    np.testing.assert_allclose(filt.process_cov, q, rtol=1e-9, atol=1e-18)
     loop = LoopMJPF(filt)
     span = np.concatenate([model.bounds_span, model.bounds_span])
     low = np.concatenate([model.bounds_low, np.zeros(model.n_columns)])

@@ -124,3 +124,9 @@ def test_adaptive_switches_with_the_link(model_dir: Path) -> None:
     sizes = set(bad.sim.log.frames()["size_bytes"].tolist())
     header = bad.sim.scenario.traffic.header_bytes
     assert sizes == {header + 12, header + ABNORMALITY_PAYLOAD_BYTES}
+    dead = run(model_dir, "awareness.share=adaptive", "radio.tx_power_dbm=-30")
+    assert dead.bank is not None
+    kinds = dead.bank.sent_kinds
+    probes = 2 * (600 // dead.sim.scenario.awareness.adaptive_probe_every)
+    assert kinds["observations"] <= probes + 2  # only the probes (and the first frames)
+    assert kinds["abnormality"] >= 1200 - probes - 2

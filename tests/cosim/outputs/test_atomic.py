@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -55,3 +56,37 @@ def test_atomic_write_replaces_content_and_leaves_no_temp(tmp_path: Path) -> Non
     atomic_write_text(path, "2")
     assert path.read_text() == "2"
     assert [p.name for p in tmp_path.iterdir()] == ["f.json"]
+
+
+def test_a_second_writer_is_refused_while_the_first_runs(tmp_path: Path) -> None:
+    final = tmp_path / "out"
+    with staged_directory(final) as first:
+        (first / "a.txt").write_text("first")
+        with pytest.raises(OutputExistsError, match="another run"), staged_directory(final):
+            pytest.fail("the body must not run")
+    assert (final / "a.txt").read_text() == "first"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # lock released
+
+
+def test_a_stale_lock_of_a_killed_run_is_taken_over(tmp_path: Path) -> None:
+    final = tmp_path / "out"
+    finished = subprocess.Popen(["true"])
+    finished.wait()  # its pid names no live process now
+    (tmp_path / ".out.lock").write_text(str(finished.pid))
+    with staged_directory(final) as staging:
+        (staging / "a.txt").write_text("new")
+    assert (final / "a.txt").read_text() == "new"
+
+
+def test_keep_existing_keeps_the_first_complete_copy(tmp_path: Path) -> None:
+    final = tmp_path / "cache"
+    with staged_directory(final, keep_existing=True) as outer:
+        (outer / "m.txt").write_text("outer")
+        with staged_directory(final, keep_existing=True) as inner:  # lock held: dropped
+            (inner / "m.txt").write_text("inner")
+        assert not final.exists()
+    assert (final / "m.txt").read_text() == "outer"
+    with staged_directory(final, keep_existing=True) as late:
+        (late / "m.txt").write_text("late")
+    assert (final / "m.txt").read_text() == "outer"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cache"]

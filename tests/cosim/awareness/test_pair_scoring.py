@@ -1,0 +1,100 @@
+"""Scoring a pair on the observed vehicle's grid, detection delay, and the link estimator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.metrics import roc_auc_score
+
+from cosim.awareness.bank import LinkEstimator
+from cosim.awareness.evaluation import detection_delay_s, evaluate_pairs, hold_last, pair_series
+
+
+def loop_hold_last(values: list[float], initial: float) -> list[float]:
+    out, last = [], initial
+    for v in values:
+        last = v if np.isfinite(v) else last
+        out.append(last)
+    return out
+
+
+def test_hold_last_equals_a_loop() -> None:
+    rng = np.random.default_rng(3)
+    values = rng.random(500)
+    values[rng.random(500) < 0.4] = np.nan
+    values[:5] = np.nan
+    assert hold_last(values, 0.0).tolist() == loop_hold_last(values.tolist(), 0.0)
+
+
+def grid(k: int, labels: list[bool]) -> dict[str, np.ndarray]:
+    return {
+        "vehicle": np.zeros(k, dtype=np.int64),
+        "k": np.arange(k),
+        "time_s": np.arange(k) * 0.1 + 0.05,
+        "abnormal": np.asarray(labels),
+    }
+
+
+def views(rows: list[tuple[int, int, int, float, float]]) -> dict[str, np.ndarray]:
+    obs, obd, step, t, theta = zip(*rows, strict=True)
+    return {
+        "observer": np.asarray(obs),
+        "observed": np.asarray(obd),
+        "step": np.asarray(step),
+        "time_s": np.asarray(t),
+        "theta": np.asarray(theta),
+    }
+
+
+def test_lost_samples_hold_the_observers_last_theta() -> None:
+    samples = grid(6, [False, False, True, True, False, False])
+    # observer 1 got samples 1, 2 (late) and 4; 0 initialised (NaN), 3 and 5 were lost
+    v = views(
+        [
+            (1, 0, 0, 0.06, np.nan),
+            (1, 0, 1, 0.16, 0.2),
+            (1, 0, 2, 0.31, 0.9),
+            (1, 0, 4, 0.46, 0.1),
+            (0, 0, 3, 0.35, 0.7),
+        ]
+    )
+    series = pair_series(v, samples, observer=1, observed=0)
+    assert series.score.tolist() == [0.0, 0.2, 0.9, 0.9, 0.1, 0.1]
+    assert series.evidence.tolist() == [False, True, True, False, True, False]
+    assert series.label.tolist() == [False, False, True, True, False, False]
+    # onset at 0.25 s; the first θ ≥ 0.4 on or after it is computed at 0.31 s
+    assert detection_delay_s(v, 1, 0, 0.25, 0.4) == pytest.approx(0.06)
+    assert detection_delay_s(v, 1, 0, 0.25, 0.95) is None
+
+
+def test_pair_metrics_match_sklearn() -> None:
+    rng = np.random.default_rng(5)
+    k = 400
+    labels = np.zeros(k, dtype=bool)
+    labels[150:200] = True
+    theta = np.clip(rng.normal(0.3, 0.1, k) + 0.4 * labels, 0, 1)
+    samples = {
+        "vehicle": np.zeros(k, dtype=np.int64),
+        "k": np.arange(k),
+        "time_s": np.arange(k) * 0.1,
+        "abnormal": labels,
+    }
+    v = views([(0, 0, i, i * 0.1, float(theta[i])) for i in range(k)])
+    metrics, curves = evaluate_pairs(v, samples, ["leader"], threshold=0.4)
+    assert metrics[0]["auc"] == pytest.approx(roc_auc_score(labels, theta), abs=1e-12)
+    assert metrics[0]["acc"] == pytest.approx(np.mean((theta >= 0.4) == labels))
+    assert metrics[0]["abnormal_from_s"] == pytest.approx(15.0)
+    assert curves[(0, 0)][1] is not None
+
+
+def test_link_estimator_counts_what_never_arrived() -> None:
+    est = LinkEstimator(n_vehicles=3, window=10)
+    for k in range(20):
+        if k % 4:  # one in four lost from vehicle 1
+            est.hear(1, k, (3.0 * k, 0.0))
+    assert est.loss_ratio(1, 20) == pytest.approx(0.2)  # indices 10..19 minus 12 and 16
+    assert est.loss_ratio(2, 20) == 1.0  # never heard: a dead link, not a perfect one
+    assert est.worst_loss_ratio(0, 20) == 1.0
+    assert est.loss_ratio(1, 30) == 1.0  # vehicle 1 fell silent after its sample 19
+    assert est.farthest_m(0, (0.0, 0.0)) == pytest.approx(57.0)
+    assert LinkEstimator(2, 10).worst_loss_ratio(0, 0) == 0.0
