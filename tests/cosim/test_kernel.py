@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import stats
+from scipy import special, stats
 
 from channel.protocols import LossCause
 from cosim.api import run
@@ -75,6 +75,25 @@ def test_parked_loss_ratio_equals_rician_closed_form(k_factor: float) -> None:
     assert set(np.unique(rec["cause"])) <= {LossCause.NONE, LossCause.BELOW_SENSITIVITY}
     expected = rician_outage(k_factor, 10 ** (-margin_db / 10))
     tolerance = 4.5 * math.sqrt(expected * (1 - expected) / n)  # 4.5 binomial standard errors
+    assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
+
+
+@pytest.mark.parametrize("m", [1.0, 2.09])
+def test_parked_loss_ratio_equals_nakagami_closed_form(tmp_path: Path, m: float) -> None:
+    """The same system-level check for Nakagami-m fading: the regularised lower gamma."""
+    margin_db = 10.0
+    distance_m = 10 ** ((20.0 - (-80.0 + margin_db) - FRIIS_1M_DB) / 20)  # 9 Mbps
+    path = tmp_path / "nakagami.toml"
+    path.write_text(
+        f'[scenario]\nduration_s = 600\n[radio]\ndata_rate_mbps = 9\n'
+        f'[channel]\nfading = "nakagami"\nm = {m}\n'
+        f'[mobility]\nkind = "parked"\n[mobility.parked]\ndistance_m = {distance_m}\n'
+    )
+    sim = Simulation(load_scenario(path))
+    sim.run()
+    n = sim.log.receptions()["rx_time_s"].size
+    expected = float(special.gammainc(m, m * 10 ** (-margin_db / 10)))
+    tolerance = 4.5 * math.sqrt(expected * (1 - expected) / n)
     assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
 
 
