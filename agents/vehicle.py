@@ -217,5 +217,13 @@ class VehicleStates:
         """Stack per-vehicle snapshots into arrays (row order = vehicle order)."""
 
         table = np.array([row[:7] for row in rows], dtype=np.float64).reshape(len(rows), 7).T
-        return VehicleStates(table[0], table[1], table[2], table[3], table[4], table[5],
-                             table[6], np.array([row.abnormal for row in rows], dtype=np.bool_))
+        return VehicleStates(
+            table[0],
+            table[1],
+            table[2],
+            table[3],
+            table[4],
+            table[5],
+            table[6],
+            np.array([row.abnormal for row in rows], dtype=np.bool_),
+        )

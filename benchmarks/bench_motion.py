@@ -68,8 +68,14 @@ def time_highway_idm(config: TrackWorldConfig, n_steps: int) -> float:
     road = world.track.road
     road.vehicles = []
     for cart in world.carts:
-        v = IDMVehicle(road, cart.position.copy(), cart.heading, cart.speed,
-                       target_speed=config.cruise_speed_mps, enable_lane_change=False)
+        v = IDMVehicle(
+            road,
+            cart.position.copy(),
+            cart.heading,
+            cart.speed,
+            target_speed=config.cruise_speed_mps,
+            enable_lane_change=False,
+        )
         v.LENGTH = cart.LENGTH
         road.vehicles.append(v)
     start = time.perf_counter()
@@ -93,20 +99,29 @@ def main() -> None:
     args = parser.parse_args()
     r = args.repeats
 
-    lines = ["## Vehicle motion (agents/)", "",
-             f"Preliminary figures (shared 2-core machine, other jobs running), best of {r}; "
-             f"Python {platform.python_version()}, NumPy {np.__version__}. "
-             "Integration step 50 Hz (dt = 0.02 s).", ""]
+    lines = [
+        "## Vehicle motion (agents/)",
+        "",
+        f"Preliminary figures (shared 2-core machine, other jobs running), best of {r}; "
+        f"Python {platform.python_version()}, NumPy {np.__version__}. "
+        "Integration step 50 Hz (dt = 0.02 s).",
+        "",
+    ]
 
     emergency_steps = 10_000  # 200 s simulated
     total = best_of(r, lambda: time_world(emergency_stop_config(), emergency_steps))
-    lines += [f"**Whole emergency-stop run** (2 vehicles, loop, 10 000 steps = 200 s simulated): "
-              f"{total:.2f} s wall ({total / emergency_steps * 1e6:.0f} µs per step, "
-              f"{200.0 / total:.0f}× real time).", ""]
+    lines += [
+        f"**Whole emergency-stop run** (2 vehicles, loop, 10 000 steps = 200 s simulated): "
+        f"{total:.2f} s wall ({total / emergency_steps * 1e6:.0f} µs per step, "
+        f"{200.0 / total:.0f}× real time).",
+        "",
+    ]
 
-    lines += ["| vehicles | track | ours: µs/step | µs/vehicle-step | bare highway-env "
-              "`Vehicle.step`: µs/step | highway-env IDMVehicle platoon: µs/step | ours / bare |",
-              "|---:|---|---:|---:|---:|---:|---:|"]
+    lines += [
+        "| vehicles | track | ours: µs/step | µs/vehicle-step | bare highway-env "
+        "`Vehicle.step`: µs/step | highway-env IDMVehicle platoon: µs/step | ours / bare |",
+        "|---:|---|---:|---:|---:|---:|---:|",
+    ]
     cases = [(2, "loop"), (10, "loop"), (50, "straight")]
     for n, geometry in cases:
         config = TrackWorldConfig(n_vehicles=n, geometry=geometry)
@@ -114,8 +129,10 @@ def main() -> None:
         ours = best_of(r, partial(time_world, config, steps)) / steps * 1e6
         bare = best_of(r, partial(time_bare_highway, config, steps)) / steps * 1e6
         idm = best_of(r, partial(time_highway_idm, config, steps // 4)) / (steps // 4) * 1e6
-        lines.append(f"| {n} | {geometry} | {ours:.0f} | {ours / n:.1f} | {bare:.0f} | "
-                     f"{idm:.0f} | {ours / bare:.2f} |")
+        lines.append(
+            f"| {n} | {geometry} | {ours:.0f} | {ours / n:.1f} | {bare:.0f} | "
+            f"{idm:.0f} | {ours / bare:.2f} |"
+        )
     lines.append("")
 
     world = TrackWorld(emergency_stop_config())
@@ -135,27 +152,36 @@ def main() -> None:
     replay = TraceWorld(trace, arc_period_m=world.track.length_m)
     per_call = {
         "`TrackWorld.positions_m()` (2 vehicles)": best_of(
-            r, lambda: time_calls(world.positions_m, n_calls)),
-        "`TrackWorld.state_of(i)`": best_of(r, lambda: time_calls(lambda: world.state_of(0),
-                                                                   n_calls)),
+            r, lambda: time_calls(world.positions_m, n_calls)
+        ),
+        "`TrackWorld.state_of(i)`": best_of(
+            r, lambda: time_calls(lambda: world.state_of(0), n_calls)
+        ),
         "`TrackWorld.step()` (2 vehicles)": best_of(
-            r, lambda: time_calls(step_only, n_calls // 4) * 4),
+            r, lambda: time_calls(step_only, n_calls // 4) * 4
+        ),
         "`TrackWorld.step()` then `states()`": best_of(
-            r, lambda: time_calls(step_and_states, n_calls // 4) * 4),
+            r, lambda: time_calls(step_and_states, n_calls // 4) * 4
+        ),
         "`VehicleSensor.sample()`": best_of(r, lambda: time_calls(sensor.sample, n_calls)),
         "`TraceWorld.step(0.02)` (2 vehicles)": best_of(
-            r, lambda: time_calls(lambda: replay.step(1e-6), n_calls)),
+            r, lambda: time_calls(lambda: replay.step(1e-6), n_calls)
+        ),
     }
     lines += ["| call | µs per call |", "|---|---:|"]
     lines += [f"| {name} | {t / n_calls * 1e6:.1f} |" for name, t in per_call.items()]
-    lines += ["", "`states()` builds fresh arrays once per step (cached until the next step); "
-              "bare highway-env steps a fixed action (no controllers) but runs its global "
-              "closest-lane search in every step; the "
-              "IDMVehicle row is highway-env's own control (IDM + lane keeping + neighbour "
-              "search with connected lanes) and collision checks. Ours is cheaper than the bare "
-              "loop on the 8-lane loop because arc tracking from the previous segment replaces "
-              "that search; on the 1-lane road the search is one lane and ours pays for its "
-              "controllers.", ""]
+    lines += [
+        "",
+        "`states()` builds fresh arrays once per step (cached until the next step); "
+        "bare highway-env steps a fixed action (no controllers) but runs its global "
+        "closest-lane search in every step; the "
+        "IDMVehicle row is highway-env's own control (IDM + lane keeping + neighbour "
+        "search with connected lanes) and collision checks. Ours is cheaper than the bare "
+        "loop on the 8-lane loop because arc tracking from the previous segment replaces "
+        "that search; on the 1-lane road the search is one lane and ours pays for its "
+        "controllers.",
+        "",
+    ]
     text = "\n".join(lines)
     print(text)
     if args.output is not None:

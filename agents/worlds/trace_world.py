@@ -126,12 +126,24 @@ class TraceWorld:
             raise VehicleConfigError([("specs", f"expected {n} specs, got {len(self.specs)}")])
         self.time_s = float(trace.times_s[0])
         self._period = arc_period_m
-        arc = (np.unwrap(trace.arc_m, period=arc_period_m, axis=0)
-               if arc_period_m is not None else trace.arc_m)
+        arc = (
+            np.unwrap(trace.arc_m, period=arc_period_m, axis=0)
+            if arc_period_m is not None
+            else trace.arc_m
+        )
         # (T, 7, N): x, y, unwrapped heading, speed, accel, steering, unwrapped arc
-        self._table = np.stack([trace.x_m, trace.y_m, np.unwrap(trace.heading_rad, axis=0),
-                                trace.speed_mps, trace.accel_mps2, trace.steering_rad, arc],
-                               axis=1).astype(np.float64)
+        self._table = np.stack(
+            [
+                trace.x_m,
+                trace.y_m,
+                np.unwrap(trace.heading_rad, axis=0),
+                trace.speed_mps,
+                trace.accel_mps2,
+                trace.steering_rad,
+                arc,
+            ],
+            axis=1,
+        ).astype(np.float64)
         self._times = trace.times_s.tolist()
         self._warned = False
         self._current = self._interpolate(self.time_s)
@@ -147,8 +159,11 @@ class TraceWorld:
         times = self._times
         last = len(times) - 1
         if time_s > times[-1] + _SNAP_S and not self._warned:
-            logger.warning("trace replay past its end (%.3f s > %.3f s): holding the last state",
-                           time_s, times[-1])
+            logger.warning(
+                "trace replay past its end (%.3f s > %.3f s): holding the last state",
+                time_s,
+                times[-1],
+            )
             self._warned = True
         t = min(max(time_s, times[0]), times[-1])
         i = min(max(bisect.bisect_right(times, t) - 1, 0), last)
@@ -160,8 +175,16 @@ class TraceWorld:
         row = table[i] + w * (table[j] - table[i])
         heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
         arc = np.mod(row[6], self._period) if self._period is not None else row[6]
-        return VehicleStates(row[0], row[1], heading, row[3], row[4], row[5], arc,
-                             self.trace.abnormal[hold].astype(np.bool_))
+        return VehicleStates(
+            row[0],
+            row[1],
+            heading,
+            row[3],
+            row[4],
+            row[5],
+            arc,
+            self.trace.abnormal[hold].astype(np.bool_),
+        )
 
     def positions_m(self) -> FloatArray:
         """Interpolated positions (N, 2) (m)."""

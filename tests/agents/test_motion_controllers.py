@@ -39,13 +39,21 @@ def test_highway_cascade_reproduced_without_course_control() -> None:
             lateral = float(rng.uniform(-0.5, 0.5))
             speed = float(rng.uniform(1.0, 4.0))
             heading = lane.heading_at(along) + float(rng.uniform(-0.3, 0.3))
-            hw = ControlledVehicle(track.road, lane.position(along, lateral), heading, speed,
-                                   target_lane_index=index)
+            hw = ControlledVehicle(
+                track.road, lane.position(along, lateral), heading, speed, target_lane_index=index
+            )
             hw.LENGTH, hw.MAX_STEERING_ANGLE = SPEC.length_m, SPEC.max_steering_rad
             expected = hw.steering_control(index)
             long, lat = lane.local_coordinates(hw.position)
-            ours = lane_keeping_steering_rad(lat, heading, lane.heading_at(long + speed * 0.1),
-                                             speed, SPEC.length_m, SPEC.max_steering_rad, gains)
+            ours = lane_keeping_steering_rad(
+                lat,
+                heading,
+                lane.heading_at(long + speed * 0.1),
+                speed,
+                SPEC.length_m,
+                SPEC.max_steering_rad,
+                gains,
+            )
             assert ours == pytest.approx(expected, abs=1e-12)
             checked += 1
     assert checked == 200
@@ -57,8 +65,16 @@ def test_course_control_steady_corner_steering() -> None:
     r, length = 3.5, SPEC.length_m
     slip = math.asin(length / (2 * r))
     expected = math.atan(2 * math.tan(slip))
-    ours = lane_keeping_steering_rad(0.0, 1.0 - slip, 1.0, 1.7, length, SPEC.max_steering_rad,
-                                     LaneKeepingGains(pursuit_time_s=0.0), 1.0 / r)
+    ours = lane_keeping_steering_rad(
+        0.0,
+        1.0 - slip,
+        1.0,
+        1.7,
+        length,
+        SPEC.max_steering_rad,
+        LaneKeepingGains(pursuit_time_s=0.0),
+        1.0 / r,
+    )
     assert ours == pytest.approx(expected, abs=1e-10)
     assert expected == pytest.approx(0.6529, abs=1e-4)
     # finite and bounded at standstill (the cascade divides by the speed)
@@ -69,8 +85,13 @@ def test_course_control_steady_corner_steering() -> None:
 def test_idm_matches_highway_equations() -> None:
     # highway-env measures the centre distance d and uses a jam distance s0 + LENGTH.
     road = StraightRoad(1000.0, speed_limit_mps=30.0)
-    params = IdmParams(desired_speed_mps=5.0, min_gap_m=3.0, time_headway_s=1.0,
-                       max_accel_mps2=1.0, comfort_decel_mps2=1.5)
+    params = IdmParams(
+        desired_speed_mps=5.0,
+        min_gap_m=3.0,
+        time_headway_s=1.0,
+        max_accel_mps2=1.0,
+        comfort_decel_mps2=1.5,
+    )
     rng = np.random.default_rng(5)
     for _ in range(100):
         v, v_lead = rng.uniform(0.5, 4.5, 2)
@@ -85,9 +106,11 @@ def test_idm_matches_highway_equations() -> None:
         expected = ego.acceleration(ego, front)
         shifted = IdmParams(5.0, 3.0 + 2.5, 1.0, 1.0, 1.5)
         assert idm_acceleration_mps2(float(v), float(v_lead), d, shifted) == pytest.approx(
-            expected, abs=1e-12)
+            expected, abs=1e-12
+        )
     assert idm_acceleration_mps2(1.0, 1.0, 10.0, params) == pytest.approx(
-        1.0 * (1 - (1 / 5) ** 4 - ((3 + 1) / 10) ** 2), abs=1e-12)
+        1.0 * (1 - (1 / 5) ** 4 - ((3 + 1) / 10) ** 2), abs=1e-12
+    )
 
 
 def test_idm_equilibrium_gap_is_stationary() -> None:

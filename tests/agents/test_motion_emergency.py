@@ -21,13 +21,31 @@ def run() -> dict[str, np.ndarray]:
     for _ in range(int(125.0 / DT_S)):
         world.step(DT_S)
         s = world.states()
-        rows.append((world.time_s, *s.speed_mps, *s.accel_mps2, *s.abnormal,
-                     world.bumper_gaps_m()[0], world.pedestrian_distance_m(),
-                     float(world.leader_braking), *s.arc_m))
+        rows.append(
+            (
+                world.time_s,
+                *s.speed_mps,
+                *s.accel_mps2,
+                *s.abnormal,
+                world.bumper_gaps_m()[0],
+                world.pedestrian_distance_m(),
+                float(world.leader_braking),
+                *s.arc_m,
+            )
+        )
     r = np.array(rows)
-    return {"t": r[:, 0], "v": r[:, 1:3], "a": r[:, 3:5], "abnormal": r[:, 5:7] > 0.5,
-            "gap": r[:, 7], "ped": r[:, 8], "braking": r[:, 9] > 0.5, "arc": r[:, 10:12],
-            "onsets": np.array(world.brake_onsets_s), "lap_m": np.array(world.track.length_m)}
+    return {
+        "t": r[:, 0],
+        "v": r[:, 1:3],
+        "a": r[:, 3:5],
+        "abnormal": r[:, 5:7] > 0.5,
+        "gap": r[:, 7],
+        "ped": r[:, 8],
+        "braking": r[:, 9] > 0.5,
+        "arc": r[:, 10:12],
+        "onsets": np.array(world.brake_onsets_s),
+        "lap_m": np.array(world.track.length_m),
+    }
 
 
 def test_leader_stops_before_pedestrian_and_resumes(run: dict[str, np.ndarray]) -> None:
@@ -100,8 +118,7 @@ def test_pedestrian_too_close_is_rejected() -> None:
 
 
 def test_pedestrian_beyond_sensing_range_is_detected_later() -> None:
-    config = TrackWorldConfig(pedestrians=(PedestrianEvent(5.0, 25.0, 20.0),),
-                              sensing_range_m=10.0)
+    config = TrackWorldConfig(pedestrians=(PedestrianEvent(5.0, 25.0, 20.0),), sensing_range_m=10.0)
     world = TrackWorld(config)
     for _ in range(int(20.0 / DT_S)):
         world.step(DT_S)
@@ -113,8 +130,9 @@ def test_pedestrian_beyond_sensing_range_is_detected_later() -> None:
 
 
 def test_stop_wave_through_a_ten_vehicle_platoon() -> None:
-    world = TrackWorld(TrackWorldConfig(n_vehicles=10,
-                                        pedestrians=(PedestrianEvent(20.0, 8.0, 6.0),)))
+    world = TrackWorld(
+        TrackWorldConfig(n_vehicles=10, pedestrians=(PedestrianEvent(20.0, 8.0, 6.0),))
+    )
     dt = 0.05
     labels, speeds, min_gap = [], [], np.inf
     for _ in range(int(70.0 / dt)):

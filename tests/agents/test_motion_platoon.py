@@ -25,12 +25,30 @@ def perimeter() -> dict[str, np.ndarray]:
     for _ in range(int(4 * 80.0 / DT_S)):
         world.step(DT_S)
         s = world.states()
-        rows.append((world.time_s, *s.arc_m, *s.heading_rad, *s.steering_rad, *s.speed_mps,
-                     *(c.lateral_m for c in world.carts), *world.bumper_gaps_m(), *s.abnormal))
+        rows.append(
+            (
+                world.time_s,
+                *s.arc_m,
+                *s.heading_rad,
+                *s.steering_rad,
+                *s.speed_mps,
+                *(c.lateral_m for c in world.carts),
+                *world.bumper_gaps_m(),
+                *s.abnormal,
+            )
+        )
     r = np.array(rows)
-    return {"t": r[:, 0], "arc": r[:, 1:3], "heading": r[:, 3:5], "steering": r[:, 5:7],
-            "speed": r[:, 7:9], "lateral": r[:, 9:11], "gap": r[:, 11], "abnormal": r[:, 12:14],
-            "lap_m": np.array(world.track.length_m)}
+    return {
+        "t": r[:, 0],
+        "arc": r[:, 1:3],
+        "heading": r[:, 3:5],
+        "steering": r[:, 5:7],
+        "speed": r[:, 7:9],
+        "lateral": r[:, 9:11],
+        "gap": r[:, 11],
+        "abnormal": r[:, 12:14],
+        "lap_m": np.array(world.track.length_m),
+    }
 
 
 def test_about_800_samples_per_lap(perimeter: dict[str, np.ndarray]) -> None:
@@ -68,8 +86,11 @@ def test_heading_tracks_track_heading_minus_slip(perimeter: dict[str, np.ndarray
     from agents.track import LoopTrack
 
     track = LoopTrack()
-    arc, heading, steering = (perimeter["arc"][:, 0], perimeter["heading"][:, 0],
-                              perimeter["steering"][:, 0])
+    arc, heading, steering = (
+        perimeter["arc"][:, 0],
+        perimeter["heading"][:, 0],
+        perimeter["steering"][:, 0],
+    )
     _, _, track_heading, _ = track.poses_at(arc)
     slip = np.arctan(0.5 * np.tan(steering))
     course_error = wrap_angles_rad(heading + slip - track_heading)

@@ -10,21 +10,38 @@ from agents.worlds import TrackWorld, TrackWorldConfig
 
 DT_S = 0.05
 LEADER_MPS = 3.0
-PROFILE = ((0.0, 3.0), (10.0, 3.0), (15.0, 1.0), (60.0, 1.0), (65.0, 5.0), (110.0, 5.0),
-           (115.0, 3.0))
+PROFILE = (
+    (0.0, 3.0),
+    (10.0, 3.0),
+    (15.0, 1.0),
+    (60.0, 1.0),
+    (65.0, 5.0),
+    (110.0, 5.0),
+    (115.0, 3.0),
+)
 
 
 @pytest.fixture(scope="module")
 def sweep() -> dict[str, np.ndarray]:
-    config = TrackWorldConfig(geometry="straight", cruise_speed_mps=LEADER_MPS, initial_gap_m=10.0,
-                              follower_speed_profile=PROFILE)
+    config = TrackWorldConfig(
+        geometry="straight",
+        cruise_speed_mps=LEADER_MPS,
+        initial_gap_m=10.0,
+        follower_speed_profile=PROFILE,
+    )
     world = TrackWorld(config)
     rows = []
     for _ in range(int(130.0 / DT_S)):
         world.step(DT_S)
         p = world.positions_m()
-        rows.append((world.time_s, float(np.hypot(*(p[0] - p[1]))), world.bumper_gaps_m()[0],
-                     world.carts[1].speed))
+        rows.append(
+            (
+                world.time_s,
+                float(np.hypot(*(p[0] - p[1]))),
+                world.bumper_gaps_m()[0],
+                world.carts[1].speed,
+            )
+        )
     r = np.array(rows)
     return {"t": r[:, 0], "distance": r[:, 1], "gap": r[:, 2], "v": r[:, 3]}
 
@@ -51,8 +68,12 @@ def test_follower_tracks_profile_when_far(sweep: dict[str, np.ndarray]) -> None:
 
 def test_safety_cap_prevents_driving_into_leader() -> None:
     # the profile asks for 5 m/s forever behind a 3 m/s leader: the IDM cap must hold it back
-    config = TrackWorldConfig(geometry="straight", cruise_speed_mps=LEADER_MPS, initial_gap_m=30.0,
-                              follower_speed_profile=((0.0, 5.0),))
+    config = TrackWorldConfig(
+        geometry="straight",
+        cruise_speed_mps=LEADER_MPS,
+        initial_gap_m=30.0,
+        follower_speed_profile=((0.0, 5.0),),
+    )
     world = TrackWorld(config)
     gaps = []
     for _ in range(int(120.0 / DT_S)):

@@ -88,8 +88,9 @@ def test_trace_world_reproduces_records(recorded: tuple[Trace, float]) -> None:
         for key in VehicleStates.FIELDS:
             if key == "arc_m":
                 continue
-            np.testing.assert_allclose(getattr(s, key), getattr(trace, key)[k], atol=1e-9,
-                                       err_msg=key)
+            np.testing.assert_allclose(
+                getattr(s, key), getattr(trace, key)[k], atol=1e-9, err_msg=key
+            )
         gap = np.mod(s.arc_m - trace.arc_m[k] + lap / 2, lap) - lap / 2
         np.testing.assert_allclose(gap, 0.0, atol=1e-9)
 
@@ -141,8 +142,11 @@ def test_bad_trace_shapes_rejected() -> None:
     with pytest.raises(VehicleConfigError, match="x_m"):
         Trace(("a", "b"), np.array([0.0, 1.0, 2.0]), **fields)
     with pytest.raises(VehicleConfigError, match="times_s"):
-        Trace(("a", "b"), np.array([0.0, 2.0, 1.0]),
-              **{key: np.zeros((3, 2)) for key in VehicleStates.FIELDS})
+        Trace(
+            ("a", "b"),
+            np.array([0.0, 2.0, 1.0]),
+            **{key: np.zeros((3, 2)) for key in VehicleStates.FIELDS},
+        )
 
 
 def test_loop_cannot_hold_an_overlong_platoon() -> None:

@@ -36,8 +36,9 @@ def test_power_vectorised_equals_loop() -> None:
     rng = np.random.default_rng(6)
     v, a = rng.uniform(0, 6, 500), rng.uniform(-3, 1, 500)
     for mode in ("signed", "traction"):
-        loop = np.array([rotor_power_w(float(x), float(y), SPEC, mode) for x, y in
-                         zip(v, a, strict=True)])
+        loop = np.array(
+            [rotor_power_w(float(x), float(y), SPEC, mode) for x, y in zip(v, a, strict=True)]
+        )
         np.testing.assert_allclose(rotor_power_w_array(v, a, SPEC, mode), loop, rtol=1e-14)
 
 
@@ -78,8 +79,13 @@ def test_noiseless_sample_is_the_state() -> None:
     zero = SensorNoise(0.0, 0.0, 0.0)
     obs = VehicleSensor(world, 0, zero, np.random.default_rng(0)).sample()
     state = world.state_of(0)
-    assert obs == (state.x_m, state.y_m, state.steering_rad,
-                   rotor_power_w(state.speed_mps, state.accel_mps2, SPEC), state.abnormal)
+    assert obs == (
+        state.x_m,
+        state.y_m,
+        state.steering_rad,
+        rotor_power_w(state.speed_mps, state.accel_mps2, SPEC),
+        state.abnormal,
+    )
 
 
 def test_invalid_noise_and_index() -> None:

@@ -49,7 +49,8 @@ def test_pose_matches_highway_lanes(loop: LoopTrack) -> None:
             pose = loop.pose_at(loop.segment_start_m(segment) + along)
             np.testing.assert_allclose([pose.x_m, pose.y_m], lane.position(along, 0.0), atol=1e-9)
             assert wrap_angle_rad(pose.heading_rad - lane.heading_at(along)) == pytest.approx(
-                0.0, abs=1e-12)
+                0.0, abs=1e-12
+            )
             # projections agree with highway-env's own local coordinates, lateral included
             for lateral in (-0.8, 0.0, 0.6):
                 point = lane.position(along, lateral)
@@ -69,7 +70,8 @@ def test_round_trip_arc_to_xy_to_arc(loop: LoopTrack) -> None:
         s_tracked, lat_tracked, _ = loop.track_point(x, y, hint)
         for got in (s_global, s_tracked):
             assert loop.gap_m(s, got) == pytest.approx(0.0, abs=1e-9) or loop.gap_m(
-                got, s) == pytest.approx(0.0, abs=1e-9)
+                got, s
+            ) == pytest.approx(0.0, abs=1e-9)
         assert lat_global == pytest.approx(lateral, abs=1e-9)
         assert lat_tracked == pytest.approx(lateral, abs=1e-9)
 
@@ -135,8 +137,9 @@ def test_wrap_angle_half_open_interval() -> None:
     assert np.all(wrapped > -math.pi) and np.all(wrapped <= math.pi)
 
 
-@pytest.mark.parametrize("kwargs", [{"corner_radius_m": 17.0}, {"width_m": -1.0},
-                                    {"corner_radius_m": float("nan")}])
+@pytest.mark.parametrize(
+    "kwargs", [{"corner_radius_m": 17.0}, {"width_m": -1.0}, {"corner_radius_m": float("nan")}]
+)
 def test_invalid_geometry_raises(kwargs: dict[str, float]) -> None:
     with pytest.raises(VehicleConfigError):
         LoopTrack(**kwargs)

@@ -85,7 +85,7 @@ def test_parked_loss_ratio_equals_nakagami_closed_form(tmp_path: Path, m: float)
     distance_m = 10 ** ((20.0 - (-80.0 + margin_db) - FRIIS_1M_DB) / 20)  # 9 Mbps
     path = tmp_path / "nakagami.toml"
     path.write_text(
-        f'[scenario]\nduration_s = 600\n[radio]\ndata_rate_mbps = 9\n'
+        f"[scenario]\nduration_s = 600\n[radio]\ndata_rate_mbps = 9\n"
         f'[channel]\nfading = "nakagami"\nm = {m}\n'
         f'[mobility]\nkind = "parked"\n[mobility.parked]\ndistance_m = {distance_m}\n'
     )
