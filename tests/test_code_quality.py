@@ -30,7 +30,7 @@ def test_mypy_is_clean() -> None:
 def test_library_has_no_global_random_state_prints_or_asserts() -> None:
     banned = {
         "global numpy random state": re.compile(
-            r"np\.random\.(?!Generator|SeedSequence|PCG64|default_rng)\w+\("
+            r"np\.random\.(?!Generator|SeedSequence|PCG64)\w+\("
         ),
         "stdlib random": re.compile(r"^\s*import random\b|(?<![.\w])random\.\w+\(", re.M),
         "print in library code": re.compile(r"^\s*print\(", re.M),
