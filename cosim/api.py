@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
-from channel import registry
+import channel
 from cosim.awareness.models import ModelSet, cache_key, save_models, train_models
 from cosim.run import RunResult, run_scenario
 from cosim.scenario import Scenario, load_scenario
@@ -53,19 +52,5 @@ def train(scenario: Scenario, out_dir: str | Path, *, force: bool = False) -> Mo
 
 def describe_channels() -> str:
     """Text listing every registered channel model per stage with its parameters."""
-    lines: list[str] = []
-    for stage in registry.STAGES:
-        lines.append(f"[{stage}]")
-        for name in registry.available(stage):
-            cls = registry.resolve(stage, name)
-            summary = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
-            lines.append(f"  {name}: {summary}")
-            for param, (tp, default, doc) in registry.parameters(stage, name).items():
-                shown = "required" if default is dataclasses.MISSING else f"default {default!r}"
-                type_name = getattr(tp, "__name__", str(tp))
-                lines.append(f"      {param} ({type_name}, {shown}): {doc}")
-        lines.append("")
-    lines.append(
-        'Plug-ins: name any class satisfying the stage\'s Protocol as "package.module:Class".'
-    )
-    return "\n".join(lines)
+    plug_ins = 'Plug-ins: any class satisfying the stage\'s Protocol, as "package.module:Class".'
+    return f"{channel.describe()}\n{plug_ins}"
