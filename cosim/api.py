@@ -52,5 +52,4 @@ def train(scenario: Scenario, out_dir: str | Path, *, force: bool = False) -> Mo
 
 def describe_channels() -> str:
     """Text listing every registered channel model per stage with its parameters."""
-    plug_ins = 'Plug-ins: any class satisfying the stage\'s Protocol, as "package.module:Class".'
-    return f"{channel.describe()}\n{plug_ins}"
+    return channel.describe()
