@@ -21,7 +21,12 @@ __all__ = [
 
 
 def run(
-    scenario: Scenario, out_dir: str | Path, *, force: bool = False, progress: bool = False
+    scenario: Scenario,
+    out_dir: str | Path,
+    *,
+    force: bool = False,
+    progress: bool = False,
+    plots: bool = True,
 ) -> RunResult:
     """Simulate ``scenario`` and write its results to ``out_dir`` atomically.
 
@@ -35,8 +40,10 @@ def run(
         Replace existing results.
     progress : bool
         Show a progress bar (on a terminal).
+    plots : bool
+        Draw the PNG figures (sweeps skip them: the tables and CSVs hold the numbers).
     """
-    return run_scenario(scenario, Path(out_dir), force=force, progress=progress)
+    return run_scenario(scenario, Path(out_dir), force=force, progress=progress, plots=plots)
 
 
 def train(scenario: Scenario, out_dir: str | Path, *, force: bool = False) -> ModelSet:

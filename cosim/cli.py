@@ -1,6 +1,7 @@
 """The ``cosim`` command: parses arguments, calls the public API, maps typed errors to exit codes.
 
-Exit codes: 0 success, 2 bad input (scenario, override, output directory, model file).
+Exit codes: 0 success, 1 some sweep runs failed (the others are kept), 2 bad input (scenario,
+sweep file, override, output directory, model file, executor).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from channel.errors import ChannelParameterError
 from cosim.errors import CosimError, ScenarioError
 
 EXIT_OK = 0
+EXIT_RUNS_FAILED = 1
 EXIT_BAD_INPUT = 2
 
 
@@ -46,6 +48,25 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", type=Path, required=True, help="directory for the model files")
     add_set_option(train)
     train.add_argument("--force", action="store_true", help="replace existing models in --out")
+
+    sweep = sub.add_parser("sweep", help="run a grid of scenario overrides over seeds, aggregated")
+    sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
+    sweep.add_argument(
+        "--out", type=Path, required=True, help="sweep directory (re-running resumes it)"
+    )
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes (default: all cores; 1 = serial)",
+    )
+    sweep.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        default=None,
+        help="a Dask scheduler tcp://host:8786, or 'local' for a LocalCluster of --workers",
+    )
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     sub.add_parser("channels", help="list the registered channel models and their parameters")
     return parser
@@ -93,6 +114,8 @@ def dispatch(args: argparse.Namespace) -> int:
     if args.command == "channels":
         print(api.describe_channels())
         return EXIT_OK
+    if args.command == "sweep":
+        return run_sweep_command(args)
     overrides = list(args.overrides)
     if getattr(args, "seed", None) is not None:
         overrides.append(f"scenario.seed={args.seed}")
@@ -109,6 +132,26 @@ def dispatch(args: argparse.Namespace) -> int:
     result = api.run(scenario, out, force=args.force, progress=show_progress)
     print(result.report())
     print(f"results written to {out}")
+    return EXIT_OK
+
+
+def run_sweep_command(args: argparse.Namespace) -> int:
+    """``cosim sweep``: exit 1 when some runs failed (the finished ones are kept)."""
+    from cosim.sweep import SweepIncompleteError, run_sweep
+
+    logging.getLogger("distributed").setLevel(logging.WARNING)
+    try:
+        result = run_sweep(
+            args.sweep_file,
+            args.out,
+            workers=args.workers,
+            dask_address=args.dask,
+            progress=not args.no_progress and sys.stderr.isatty(),
+        )
+    except SweepIncompleteError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_RUNS_FAILED
+    print(result.report())
     return EXIT_OK
 
 

@@ -79,14 +79,19 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
 
 
 def run_scenario(
-    scenario: Scenario, out_dir: Path, *, force: bool = False, progress: bool = False
+    scenario: Scenario,
+    out_dir: Path,
+    *,
+    force: bool = False,
+    progress: bool = False,
+    plots: bool = True,
 ) -> RunResult:
     """Simulate ``scenario`` and publish its results in ``out_dir`` (see :func:`cosim.api.run`)."""
     start = time.perf_counter()
     with staged_directory(out_dir, force=force) as staging:
         done = simulate(scenario, progress=progress)
         summary = build_summary(done)
-        write_run(done, staging, summary)
+        write_run(done, staging, summary, plots=plots)
     wall_s = time.perf_counter() - start
     logger.info(
         "%s: %.1f s simulated in %.2f s wall", scenario.name, scenario.scenario.duration_s, wall_s

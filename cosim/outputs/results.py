@@ -73,7 +73,9 @@ def dumps_json(data: Any) -> str:
     return json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
-def write_run(done: CompletedRun, out_dir: Path, summary: Mapping[str, Any]) -> None:
+def write_run(
+    done: CompletedRun, out_dir: Path, summary: Mapping[str, Any], *, plots: bool = True
+) -> None:
     """Write every output of a finished run into ``out_dir`` (a staging directory)."""
     sim = done.sim
     atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
@@ -82,14 +84,17 @@ def write_run(done: CompletedRun, out_dir: Path, summary: Mapping[str, Any]) -> 
     write_csv(out_dir / "frames.csv", with_cause_names(receptions))
     write_csv(out_dir / "transmissions.csv", sim.log.frames())
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
-    plot_communication(receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir)
+    if plots:
+        plot_communication(
+            receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir
+        )
     if done.bank is not None:
-        write_awareness(done, out_dir)
+        write_awareness(done, out_dir, plots=plots)
     logger.info("wrote results to %s", out_dir)
 
 
-def write_awareness(done: CompletedRun, out_dir: Path) -> None:
-    """θ series, ROC points and the abnormality figures."""
+def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) -> None:
+    """θ series, ROC points and (with ``plots``) the abnormality figures."""
     import numpy as np
 
     from cosim.outputs.awareness_plots import plot_roc, plot_theta
@@ -122,9 +127,9 @@ def write_awareness(done: CompletedRun, out_dir: Path) -> None:
             for k, v in roc_rows.items()
         },
     )
-    threshold = sim.scenario.awareness.threshold
-    plot_theta(curves, sim.names, threshold, out_dir)
-    plot_roc(curves, sim.names, out_dir)
+    if plots:
+        plot_theta(curves, sim.names, sim.scenario.awareness.threshold, out_dir)
+        plot_roc(curves, sim.names, out_dir)
 
 
 def with_cause_names(columns: Mapping[str, Any]) -> dict[str, Any]:

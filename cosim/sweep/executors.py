@@ -1,0 +1,235 @@
+"""Executors: run independent tasks serially, on a local process pool, or on Dask distributed.
+
+Each executor is a context manager whose :meth:`map_unordered` yields ``(index, outcome)`` as
+tasks finish, in completion order; ``outcome`` is the task's return value or the exception it
+raised (so one failing run does not stop the others). Leaving the context early (an error, or
+Ctrl-C) cancels the tasks not started; the pool waits for the ones in flight, which publish
+their results atomically or not at all.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from types import TracebackType
+from typing import Any, Protocol, TypeVar
+
+from cosim.errors import CosimError
+
+logger = logging.getLogger(__name__)
+
+T = TypeVar("T")
+R = TypeVar("R")
+Outcome = tuple[int, Any]
+
+
+class ExecutorError(CosimError):
+    """An executor could not be started (e.g. Dask is not installed or unreachable)."""
+
+
+class Executor(Protocol):
+    """What :func:`cosim.sweep.execute.execute_plan` needs from an executor."""
+
+    name: str
+    workers: int
+
+    def __enter__(self) -> Executor: ...
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None: ...
+
+    def map_unordered(
+        self, fn: Callable[[T], R], items: Sequence[T]
+    ) -> Iterator[tuple[int, R | Exception]]: ...
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class SerialExecutor:
+    """Run tasks one after the other in this process (``--workers 1``)."""
+
+    name = "serial"
+    workers = 1
+
+    def __enter__(self) -> SerialExecutor:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        return None
+
+    def map_unordered(
+        self, fn: Callable[[T], R], items: Sequence[T]
+    ) -> Iterator[tuple[int, R | Exception]]:
+        """Yield ``(i, fn(items[i]))`` in order (or the exception it raised)."""
+        for i, item in enumerate(items):
+            try:
+                yield i, fn(item)
+            except Exception as exc:  # reported per task; KeyboardInterrupt still stops us
+                yield i, exc
+
+
+class PoolExecutor:
+    """A local process pool (``concurrent.futures``) with the ``forkserver`` start method.
+
+    ``forkserver`` children start from a clean interpreter (no copied SimPy or matplotlib
+    state, no inherited threads), yet start faster than ``spawn``.
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes (≥ 1).
+    """
+
+    name = "pool"
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise ExecutorError(f"expected ≥ 1 worker, got {workers}")
+        self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> PoolExecutor:
+        method = (
+            "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+        )
+        self._pool = ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=multiprocessing.get_context(method)
+        )
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        if self._pool is not None:
+            # Runs in flight finish (and publish whole); those not started are dropped.
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def map_unordered(
+        self, fn: Callable[[T], R], items: Sequence[T]
+    ) -> Iterator[tuple[int, R | Exception]]:
+        """Submit every item; yield ``(i, result or exception)`` as they complete."""
+        if self._pool is None:
+            raise ExecutorError("use the executor as a context manager (with ... as executor)")
+        futures: dict[Future[R], int] = {
+            self._pool.submit(fn, item): i for i, item in enumerate(items)
+        }
+        for future in as_completed(futures):
+            error = future.exception()
+            yield futures[future], (error if isinstance(error, Exception) else future.result())
+
+
+class DaskExecutor:
+    """Dask distributed: a running scheduler (``tcp://host:8786``) or a ``LocalCluster``.
+
+    Parameters
+    ----------
+    address : str
+        Scheduler address, or ``"local"`` to start a ``LocalCluster`` of ``workers`` processes
+        (one thread each). Remote workers must import ``cosim`` and see the same file system.
+    workers : int
+        Worker processes of a local cluster (ignored for a remote scheduler).
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str, workers: int) -> None:
+        self.address = address
+        self.workers = workers
+        self._client: Any = None
+        self._cluster: Any = None
+
+    def __enter__(self) -> DaskExecutor:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ExecutorError(
+                'Dask is not installed: pip install "dask[distributed]" (cosim[distributed])'
+            ) from None
+        try:
+            if self.address == "local":
+                self._cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                )
+                self._client = Client(self._cluster)
+            else:
+                self._client = Client(self.address, timeout="10s")
+                self.workers = len(self._client.scheduler_info().get("workers", {})) or 1
+        except OSError as exc:
+            self.close()
+            raise ExecutorError(f"cannot reach the Dask scheduler {self.address}: {exc}") from None
+        logger.info("Dask client %s with %d workers", self._client, self.workers)
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the client and the local cluster (if we started one)."""
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def map_unordered(
+        self, fn: Callable[[T], R], items: Sequence[T]
+    ) -> Iterator[tuple[int, R | Exception]]:
+        """Submit every item as its own task; yield ``(i, result or exception)`` as they finish."""
+        from distributed import as_completed as dask_completed
+
+        if self._client is None:
+            raise ExecutorError("use the executor as a context manager (with ... as executor)")
+        futures = self._client.map(fn, list(items), pure=False)
+        index = {future.key: i for i, future in enumerate(futures)}
+        try:
+            for future in dask_completed(futures):
+                error = future.exception() if future.status == "error" else None
+                if error is not None:
+                    yield (
+                        index[future.key],
+                        error if isinstance(error, Exception) else Exception(error),
+                    )
+                else:
+                    yield index[future.key], future.result()
+        finally:
+            self._client.cancel(futures)
+
+
+def make_executor(workers: int | None = None, dask_address: str | None = None) -> Executor:
+    """The executor the CLI options ask for.
+
+    Parameters
+    ----------
+    workers : int or None
+        ``1`` → serial; ``N`` → a pool of N processes (or N Dask local workers); ``None`` → all
+        cores.
+    dask_address : str or None
+        ``"tcp://host:8786"`` or ``"local"`` for Dask; ``None`` for the local pool.
+    """
+    count = default_workers() if workers is None else workers
+    if count < 1:
+        raise ExecutorError(f"--workers: expected ≥ 1, got {count}")
+    if dask_address is not None:
+        return DaskExecutor(dask_address, count)
+    if count == 1:
+        return SerialExecutor()
+    return PoolExecutor(count)

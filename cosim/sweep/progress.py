@@ -1,0 +1,65 @@
+"""Progress of a sweep: a tqdm bar (runs done / total, ETA) on a terminal, ``logging`` otherwise."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from types import TracebackType
+from typing import Any
+
+logger = logging.getLogger("cosim.sweep")
+
+
+class SweepProgress:
+    """Count finished runs; show a bar when ``bar`` is true, else log each one with an ETA.
+
+    Parameters
+    ----------
+    total : int
+        Runs to do in this invocation (finished runs skipped are not counted).
+    bar : bool
+        Draw a tqdm bar on stderr.
+    """
+
+    def __init__(self, total: int, *, bar: bool) -> None:
+        self.total = total
+        self.done = 0
+        self._start = time.perf_counter()
+        self._bar: Any = None
+        if bar:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, unit="run", file=sys.stderr, desc="sweep")
+
+    def __enter__(self) -> SweepProgress:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+    def eta_s(self) -> float:
+        """Remaining wall time at the mean pace so far (s); NaN before the first run."""
+        if self.done == 0:
+            return float("nan")
+        elapsed_s = time.perf_counter() - self._start
+        return elapsed_s / self.done * (self.total - self.done)
+
+    def advance(self, name: str, ok: bool) -> None:
+        """One run finished (``ok``) or failed."""
+        self.done += 1
+        if self._bar is not None:
+            self._bar.update(1)
+            self._bar.set_postfix_str(name[:40], refresh=False)
+        else:
+            logger.info(
+                "run %d/%d %s %s (ETA %.0f s)",
+                self.done,
+                self.total,
+                name,
+                "done" if ok else "FAILED",
+                self.eta_s(),
+            )
