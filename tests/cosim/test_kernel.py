@@ -39,8 +39,10 @@ def rician_outage(k_factor: float, g: float) -> float:
     return float(stats.ncx2.cdf(2 * (k_factor + 1) * g, df=2, nc=2 * k_factor))
 
 
-def test_same_seed_gives_byte_identical_summary(tmp_path: Path) -> None:
-    scenario = load_scenario(SCENARIOS / "emergency_stop.toml", ["scenario.duration_s=20"])
+def test_same_seed_gives_byte_identical_summary(tmp_path: Path, model_cache: str) -> None:
+    scenario = load_scenario(
+        SCENARIOS / "emergency_stop.toml", ["scenario.duration_s=20", model_cache]
+    )
     run(scenario, tmp_path / "a")
     run(scenario, tmp_path / "b")
     a = (tmp_path / "a" / "summary.json").read_bytes()
@@ -49,7 +51,8 @@ def test_same_seed_gives_byte_identical_summary(tmp_path: Path) -> None:
         tmp_path / "b" / "frames.csv"
     ).read_bytes()
     other = load_scenario(
-        SCENARIOS / "emergency_stop.toml", ["scenario.duration_s=20", "scenario.seed=2"]
+        SCENARIOS / "emergency_stop.toml",
+        ["scenario.duration_s=20", "scenario.seed=2", model_cache],
     )
     run(other, tmp_path / "c")
     assert (tmp_path / "c" / "frames.csv").read_bytes() != (
@@ -141,7 +144,7 @@ def test_varying_distance_loss_grows_with_distance_and_orders_by_k_and_rate() ->
 
 
 def test_emergency_stop_motion_at_system_level() -> None:
-    sim = simulate("emergency_stop.toml")
+    sim = simulate("emergency_stop.toml", "awareness.enabled=false")
     cols = sim.samples.columns()
     leader, follower = (cols["vehicle"] == i for i in (0, 1))
     t, v = cols["time_s"], cols["speed_mps"]

@@ -19,8 +19,8 @@ SCENARIOS = sorted(
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_scenario_runs_shortened(path: Path, tmp_path: Path) -> None:
-    scenario = load_scenario(path, ["scenario.duration_s=15"])
+def test_scenario_runs_shortened(path: Path, tmp_path: Path, model_cache: str) -> None:
+    scenario = load_scenario(path, ["scenario.duration_s=15", model_cache])
     result = run(scenario, tmp_path / "out")
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary == result.summary
