@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[3]
 SCENARIOS = ROOT / "scenarios"
 EMERGENCY = SCENARIOS / "emergency_stop.toml"
+MODEL_CACHE = Path(tempfile.gettempdir()) / "cosim-test-model-cache"
+"""Models learned for the sweep tests (content-keyed, so sharing it between runs is safe)."""
 
 SMALL_SWEEP = f"""
 [sweep]
@@ -20,6 +23,7 @@ mobility.pedestrian.time_s = 4.0
 mobility.pedestrian.crossing_duration_s = 3.0
 awareness.n_particles = 10
 radio.tx_power_dbm = 4.0
+awareness.cache_dir = "{MODEL_CACHE}"
 
 [grid]
 channel.k_factor = [0, 3]
