@@ -224,10 +224,7 @@ def main() -> None:
     )
     heading = "Targets (threshold model, Rician K = 3):"
     targets = "\n".join([heading, "", *target_lines(rician_rows)])
-    note = (
-        f"_{machine}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Preliminary: measured "
-        "on a machine shared with other jobs; rerun for the final figures._"
-    )
+    note = f"_{machine}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}._"
     report = "\n\n".join([INTRO, threshold, rayleigh, sinr, targets, note])
     sys.stdout.write(report + "\n")
     if args.markdown:

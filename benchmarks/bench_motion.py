@@ -102,7 +102,7 @@ def main() -> None:
     lines = [
         "## Vehicle motion (agents/)",
         "",
-        f"Preliminary figures (shared 2-core machine, other jobs running), best of {r}; "
+        f"Best of {r}; "
         f"Python {platform.python_version()}, NumPy {np.__version__}. "
         "Integration step 50 Hz (dt = 0.02 s).",
         "",

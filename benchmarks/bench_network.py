@@ -175,8 +175,8 @@ def main() -> None:
     emit("## Network (cosim.net, 802.11p MAC/PHY)")
     emit()
     emit(
-        f"Preliminary figures (shared 2-core machine, other jobs running; best of {args.repeat} "
-        "by CPU time of this process, wall-clock also shown); "
+        f"Best of {args.repeat} "
+        "by CPU time of this process (wall-clock also shown); "
         f"Python {platform.python_version()}, numpy {np.__version__}, simpy {simpy.__version__}. "
         f"Beacons of {FRAME_BYTES} B at {RATE_MBPS:g} Mbps, 10 Hz, random phase, AC_BE, Friis + "
         "Rician K = 3, 20 dBm; no `on_deliver` consumer unless said."

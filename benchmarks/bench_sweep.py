@@ -106,6 +106,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=2, help="repeats (best is reported)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    logging.getLogger("distributed").setLevel(logging.WARNING)
 
     print(f"## Speed-up of 2 workers over 1 (side by side, best of {args.repeat})\n")
     print("| sweep | runs | serial wall s | pool (2) wall s | s per run serial | speed-up |")
