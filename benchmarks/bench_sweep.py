@@ -142,9 +142,13 @@ def main() -> None:
     )
 
     if args.paper:
-        paper_s, paper_runs = timed_sweep(PAPER, lambda: PoolExecutor(2))
-        print("\n## Paper grid (scenarios/paper_tables.toml, pool of 2 workers)\n")
-        print(f"{paper_runs} runs in {paper_s:.0f} s wall ({paper_s / paper_runs:.1f} s per run).")
+        serial_s, paper_runs = timed_sweep(PAPER, SerialExecutor)
+        paper_s, _ = timed_sweep(PAPER, lambda: PoolExecutor(2))
+        print("\n## Paper grid (scenarios/paper_tables.toml), serial and pool of 2, side by side\n")
+        print(
+            f"{paper_runs} runs: serial {serial_s:.0f} s, pool of 2 {paper_s:.0f} s "
+            f"({paper_s / paper_runs:.2f} s per run), speed-up {serial_s / paper_s:.2f}."
+        )
 
 
 if __name__ == "__main__":
