@@ -16,7 +16,6 @@ plugs its filters in there. Nothing outside the medium decides whether or when a
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -219,8 +218,3 @@ class Simulation:
     def sensitivity_dbm(self) -> float:
         """The reception model's sync threshold at the scenario's rate (dBm)."""
         return float(self.reception.sync_threshold_dbm(self.scenario.radio.data_rate_mbps))
-
-
-def finite_or_none(value: float) -> float | None:
-    """JSON-friendly: NaN/inf become ``None``."""
-    return value if math.isfinite(value) else None

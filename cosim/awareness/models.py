@@ -29,9 +29,11 @@ from agents.learning import (
 )
 from agents.learning import train as train_dbn
 from cosim.errors import ModelFileError, TrainingError
+from cosim.kernel import Simulation
 from cosim.outputs.atomic import atomic_write_text, staged_directory
 from cosim.scenario import OBSERVABLE, AwarenessSection, Scenario, load_scenario
 from cosim.seeds import Purpose, Role, Streams
+from cosim.worlds import vehicle_names
 
 logger = logging.getLogger(__name__)
 
@@ -74,8 +76,6 @@ def train_config(awareness: AwarenessSection) -> TrainConfig:
 
 def training_series(training: Scenario) -> dict[str, np.ndarray]:
     """Simulate the training scenario; each vehicle's observations, shape (T, 4) (raw units)."""
-    from cosim.kernel import Simulation  # the kernel imports this module's users
-
     sim = Simulation(training, role=Role.TRAINING)
     sim.run()
     return {name: sim.samples.observations(i)[1] for i, name in enumerate(sim.names)}
@@ -217,8 +217,6 @@ def obtain_models(scenario: Scenario) -> ModelSet:
 
 def check_compatible(models: ModelSet, scenario: Scenario) -> None:
     """Raise :class:`ModelFileError` unless the models fit the scenario's vehicles and sampling."""
-    from cosim.worlds import vehicle_names
-
     names = vehicle_names(scenario)
     problems = []
     if tuple(models.names) != names:

@@ -8,9 +8,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import tomli_w
 
+from channel.protocols import LossCause
 from cosim.outputs.atomic import atomic_write_text
+from cosim.outputs.awareness_plots import plot_roc, plot_theta
 from cosim.outputs.link_stats import link_summary
 from cosim.outputs.plots import plot_communication
 from cosim.outputs.tables import write_csv
@@ -95,10 +98,6 @@ def write_run(
 
 def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) -> None:
     """θ series, ROC points and (with ``plots``) the abnormality figures."""
-    import numpy as np
-
-    from cosim.outputs.awareness_plots import plot_roc, plot_theta
-
     sim, bank = done.sim, done.bank
     if bank is None:
         return
@@ -134,10 +133,6 @@ def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) ->
 
 def with_cause_names(columns: Mapping[str, Any]) -> dict[str, Any]:
     """Columns with a readable ``cause_name`` after the numeric ``cause``."""
-    import numpy as np
-
-    from channel.protocols import LossCause
-
     names = {c.value: c.name.lower() for c in LossCause}
     out: dict[str, Any] = {}
     for col, values in columns.items():
@@ -149,8 +144,6 @@ def with_cause_names(columns: Mapping[str, Any]) -> dict[str, Any]:
 
 def with_names(columns: Mapping[str, Any], names: tuple[str, ...], key: str) -> dict[str, Any]:
     """Columns with a ``name`` column after the index column ``key``."""
-    import numpy as np
-
     out: dict[str, Any] = {}
     for col, values in columns.items():
         out[col] = values
