@@ -21,6 +21,13 @@ EXIT_RUNS_FAILED = 1
 EXIT_BAD_INPUT = 2
 
 
+def out_dir(text: str) -> Path:
+    """An output directory argument: any path but an empty one."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a directory path, got an empty one")
+    return Path(text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(
@@ -31,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a scenario and write its results")
     run.add_argument("scenario", type=Path, help="scenario TOML file")
-    run.add_argument("--out", type=Path, help="results directory (default results/<name>/)")
+    run.add_argument("--out", type=out_dir, help="results directory (default results/<name>/)")
     run.add_argument("--seed", type=int, help="override scenario.seed")
     add_set_option(run)
     run.add_argument("--force", action="store_true", help="replace existing results in --out")
@@ -45,14 +52,14 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument(
         "scenario", type=Path, help="training scenario TOML (e.g. perimeter monitoring)"
     )
-    train.add_argument("--out", type=Path, required=True, help="directory for the model files")
+    train.add_argument("--out", type=out_dir, required=True, help="directory for the model files")
     add_set_option(train)
     train.add_argument("--force", action="store_true", help="replace existing models in --out")
 
     sweep = sub.add_parser("sweep", help="run a grid of scenario overrides over seeds, aggregated")
     sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
     sweep.add_argument(
-        "--out", type=Path, required=True, help="sweep directory (re-running resumes it)"
+        "--out", type=out_dir, required=True, help="sweep directory (re-running resumes it)"
     )
     sweep.add_argument(
         "--workers",
@@ -87,7 +94,10 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cosim`` console script; returns the exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its usage message
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",

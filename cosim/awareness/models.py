@@ -210,7 +210,12 @@ def obtain_models(scenario: Scenario) -> ModelSet:
         else:
             logger.info("no cached models for %s: training", training.source)
             models = train_models(training, awareness)
-            save_models(models, cached, key=key, keep_existing=True)
+            try:
+                save_models(models, cached, key=key, keep_existing=True)
+            except OSError as exc:
+                raise ModelFileError(
+                    f"awareness.cache_dir: cannot write the model cache {cached} ({exc.strerror})"
+                ) from None
     check_compatible(models, scenario)
     return models
 

@@ -154,6 +154,9 @@ class Medium:
             raise MediumConfigError(f"freq_hz must be a finite frequency > 0 Hz, got {freq_hz!r}")
         if not min_distance_m > 0.0:
             raise MediumConfigError(f"min_distance_m must be > 0 m, got {min_distance_m!r}")
+        for name, value in (("ed_threshold_dbm", ed_threshold_dbm), ("cutoff_dbm", cutoff_dbm)):
+            if not math.isfinite(value):
+                raise MediumConfigError(f"{name} must be a finite dBm value, got {value!r}")
         self.env = env
         self.n_stations = n
         self.freq_hz = float(freq_hz)

@@ -128,7 +128,8 @@ class Station:
         ValueError
             If ``size_bytes`` is not a whole number of bytes ≥ 1.
         """
-        if not (isinstance(size_bytes, int | np.integer) and size_bytes >= 1):
+        whole = isinstance(size_bytes, int | np.integer) and not isinstance(size_bytes, bool)
+        if not (whole and size_bytes >= 1):
             raise ValueError(f"size_bytes must be an integer >= 1 byte, got {size_bytes!r}")
         frame = self.medium.new_frame(self.index, size_bytes, self.rate_mbps, payload)
         if len(self._queue) >= self.queue_limit:

@@ -10,6 +10,7 @@ from cosim.sweep.aggregate import MissingRunError, mean_ci
 from cosim.sweep.execute import (
     SweepIncompleteError,
     SweepLockedError,
+    SweepOutputError,
     SweepResult,
     run_plan,
     run_sweep,
@@ -23,6 +24,7 @@ __all__ = [
     "MissingRunError",
     "SweepIncompleteError",
     "SweepLockedError",
+    "SweepOutputError",
     "SweepResult",
     "expand",
     "load_sweep",

@@ -49,6 +49,10 @@ class SweepLockedError(CosimError):
     """Another sweep is writing the same output directory."""
 
 
+class SweepOutputError(CosimError):
+    """The output directory cannot hold this sweep (not a directory, or another sweep's)."""
+
+
 class SweepIncompleteError(CosimError):
     """Some runs failed; the others are published and a re-run retries only the failed ones.
 
@@ -162,7 +166,14 @@ def clean_stale(runs_dir: Path) -> int:
 @contextmanager
 def sweep_lock(out_dir: Path) -> Iterator[None]:
     """Hold an exclusive advisory lock on ``out_dir/.lock`` (refuse if another sweep holds it)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if not str(out_dir).strip():
+        raise SweepOutputError("--out: expected a directory path, got an empty one")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise SweepOutputError(f"{out_dir} exists and is not a directory")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepOutputError(f"{out_dir}: cannot create the directory ({exc.strerror})") from None
     with (out_dir / ".lock").open("w") as handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -172,6 +183,24 @@ def sweep_lock(out_dir: Path) -> Iterator[None]:
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def check_same_sweep(plan: SweepPlan, out_dir: Path) -> None:
+    """Refuse to mix sweeps: an existing manifest must list exactly this plan's runs."""
+    path = out_dir / MANIFEST
+    if not path.is_file():
+        return
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+        old_runs = sorted(run["dir"] for run in old["runs"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise SweepOutputError(f"{path}: unreadable manifest ({exc})") from None
+    new_runs = sorted(str(Path(RUNS) / run.dir_name) for run in plan.runs)
+    if old_runs != new_runs:
+        raise SweepOutputError(
+            f"{out_dir} holds another sweep ({old.get('sweep', '?')!r}, {len(old_runs)} runs; "
+            f"this one has {len(new_runs)} different ones): choose another --out"
+        )
 
 
 def prepare_models(plan: SweepPlan) -> None:
@@ -208,6 +237,7 @@ def execute_plan(
     """
     runs_dir = out_dir / RUNS
     runs_dir.mkdir(parents=True, exist_ok=True)
+    check_same_sweep(plan, out_dir)
     clean_stale(runs_dir)
     atomic_write_text(out_dir / MANIFEST, dumps_json(manifest(plan)))
     todo = [
@@ -247,7 +277,7 @@ def run_plan(
     plan: SweepPlan, out_dir: str | Path, executor: Executor, *, progress: bool = False
 ) -> SweepResult:
     """Execute (resuming) and summarise an expanded sweep on a given executor."""
-    out = Path(out_dir)
+    out = Path(out_dir) if str(out_dir).strip() else Path("")
     start = time.perf_counter()
     with sweep_lock(out):
         ran, skipped = execute_plan(plan, out, executor, progress=progress)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import re
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from types import TracebackType
@@ -24,6 +25,10 @@ logger = logging.getLogger(__name__)
 T = TypeVar("T")
 R = TypeVar("R")
 Outcome = tuple[int, Any]
+
+
+DASK_ADDRESS = re.compile(r"(tcp|tls|ucx|inproc)://[^\s/:]+(:\d+)?")
+"""A Dask scheduler address: scheme://host[:port]."""
 
 
 class ExecutorError(CosimError):
@@ -170,7 +175,7 @@ class DaskExecutor:
             else:
                 self._client = Client(self.address, timeout="10s")
                 self.workers = len(self._client.scheduler_info().get("workers", {})) or 1
-        except OSError as exc:
+        except (OSError, ValueError) as exc:
             self.close()
             raise ExecutorError(f"cannot reach the Dask scheduler {self.address}: {exc}") from None
         logger.info("Dask client %s with %d workers", self._client, self.workers)
@@ -202,14 +207,11 @@ class DaskExecutor:
         index = {future.key: i for i, future in enumerate(futures)}
         try:
             for future in dask_completed(futures):
-                error = future.exception() if future.status == "error" else None
-                if error is not None:
-                    yield (
-                        index[future.key],
-                        error if isinstance(error, Exception) else Exception(error),
-                    )
-                else:
-                    yield index[future.key], future.result()
+                try:
+                    outcome: R | Exception = future.result()
+                except Exception as exc:  # a task's error, or a cancelled or lost future
+                    outcome = exc
+                yield index[future.key], outcome
         finally:
             self._client.cancel(futures)
 
@@ -229,6 +231,11 @@ def make_executor(workers: int | None = None, dask_address: str | None = None) -
     if count < 1:
         raise ExecutorError(f"--workers: expected ≥ 1, got {count}")
     if dask_address is not None:
+        if dask_address != "local" and not DASK_ADDRESS.fullmatch(dask_address):
+            raise ExecutorError(
+                f"--dask: expected 'local' or a scheduler address such as tcp://host:8786, "
+                f"got {dask_address!r}"
+            )
         return DaskExecutor(dask_address, count)
     if count == 1:
         return SerialExecutor()

@@ -7,17 +7,21 @@ not set); a run is a configuration with one seed. Overrides are applied in the o
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+from cosim.awareness.models import cache_key
 from cosim.errors import Problem, ScenarioError
 from cosim.overrides import apply_overrides
-from cosim.scenario import Scenario, read_toml, validate_table
+from cosim.scenario import AwarenessSection, Scenario, load_scenario, read_toml, validate_table
 from cosim.sweep.spec import SEED_KEY, SweepSpec
 
 UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
@@ -81,7 +85,15 @@ class SweepPlan:
 
 
 def toml_value(value: Any) -> str:
-    """TOML text of a scalar or list value (JSON's spelling is valid TOML for these)."""
+    """TOML text of a scalar or list value (JSON's spelling is valid TOML for these).
+
+    Non-finite floats get TOML's spelling (``nan``, ``inf``) so that validation, not JSON,
+    reports them.
+    """
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     return json.dumps(value, allow_nan=False)
 
 
@@ -132,9 +144,67 @@ def configurations(spec: SweepSpec) -> list[Configuration]:
 
 
 def run_key(scenario: Scenario) -> str:
-    """SHA-256 of the resolved scenario table (which holds the seed)."""
-    text = json.dumps(scenario.to_table(), sort_keys=True, default=str)
+    """SHA-256 of what a run's results depend on: the resolved scenario table (seed included).
+
+    The awareness paths are replaced by what they hold — the training scenario by the hash of
+    its content and of the learning code (the model cache key), a model directory by the hash
+    of its files — and the cache location is left out, so keys do not change when a checkout
+    moves, and do change when the training data would.
+    """
+    table = scenario.to_table()
+    awareness = dict(table["awareness"])
+    awareness.pop("cache_dir", None)
+    if scenario.awareness.enabled:
+        if scenario.awareness.model_dir:
+            awareness["model_dir"] = directory_digest(Path(scenario.awareness.model_dir))
+            awareness.pop("training", None)
+        elif scenario.awareness.training:
+            awareness["training"] = training_digest(scenario.awareness)
+    else:
+        awareness.pop("training", None)
+        awareness.pop("model_dir", None)
+    text = json.dumps({**table, "awareness": awareness}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def training_digest(awareness: AwarenessSection) -> str:
+    """The model cache key of a run's training scenario, memoised on the file's content."""
+    content = Path(awareness.training).read_bytes()
+    return _training_digest(awareness, hashlib.sha256(content).hexdigest())
+
+
+@functools.lru_cache(maxsize=64)
+def _training_digest(awareness: AwarenessSection, content_sha256: str) -> str:
+    del content_sha256  # part of the memo key only
+    return cache_key(load_scenario(awareness.training), awareness)
+
+
+def directory_digest(directory: Path) -> str:
+    """SHA-256 of the names and bytes of the files in ``directory`` (not recursive)."""
+    digest = hashlib.sha256()
+    for path in sorted(p for p in directory.iterdir() if p.is_file()):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def check_unique_labels(spec: SweepSpec, configs: Sequence[Configuration]) -> None:
+    """Raise :class:`ScenarioError` if two configurations would share a label (and directory)."""
+    seen: dict[str, int] = {}
+    for config in configs:
+        seen[config.label] = seen.get(config.label, 0) + 1
+    twice = sorted(label for label, count in seen.items() if count > 1)
+    if twice:
+        raise ScenarioError(
+            spec.source,
+            [
+                Problem(
+                    "grid",
+                    f"configurations {twice} would share a label and a run directory: make the "
+                    "values (or a reference's name) distinct",
+                )
+            ],
+        )
 
 
 def origin_of(key: str, spec: SweepSpec, config: Configuration) -> str:
@@ -183,6 +253,7 @@ def expand(spec: SweepSpec) -> SweepPlan:
     found: dict[tuple[str, str], list[str]] = {}
     runs: list[PlannedRun] = []
     configs = configurations(spec)
+    check_unique_labels(spec, configs)
     for config in configs:
         for seed in spec.seeds:
             overrides = (*config.overrides, f"{SEED_KEY}={seed}")

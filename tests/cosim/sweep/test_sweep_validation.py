@@ -108,3 +108,13 @@ def test_valid_file_with_quoted_and_nested_keys_is_the_same(tmp_path: Path) -> N
     grids = {load_sweep(p).grid for p in (dotted, quoted, nested)}
     assert grids == {(("channel.k_factor", (0, 3)),)}
     assert load_sweep(dotted).seeds == (1, 2)
+
+
+def test_values_that_would_share_a_label_are_rejected(tmp_path: Path) -> None:
+    found = problems_of(tmp_path, HEAD + "[grid]\nchannel.k_factor = [3, 3.0000001]\n")
+    assert len(found) == 1 and "share a label" in found[0]
+
+
+def test_non_finite_grid_values_are_validation_errors(tmp_path: Path) -> None:
+    found = problems_of(tmp_path, HEAD + "[grid]\nchannel.k_factor = [0, inf]\n")
+    assert any("grid.channel.k_factor" in f and "finite" in f for f in found), found
