@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -90,3 +91,11 @@ def test_keep_existing_keeps_the_first_complete_copy(tmp_path: Path) -> None:
         (late / "m.txt").write_text("late")
     assert (final / "m.txt").read_text() == "outer"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cache"]
+
+
+def test_written_files_get_ordinary_permissions(tmp_path: Path) -> None:
+    path = tmp_path / "f.csv"
+    atomic_write_text(path, "x")
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask
