@@ -21,6 +21,7 @@ from agents.vehicle import (
     FloatArray,
     VehicleConfigError,
     VehicleSpec,
+    VehicleState,
     require_non_negative,
 )
 from agents.worlds.base import World
@@ -144,9 +145,17 @@ class VehicleSensor:
             noise.power_std_w,
         )
 
-    def sample(self) -> Observation:
-        """Observe the vehicle now (the world's current state)."""
-        state = self.world.state_of(self.index)
+    def sample(self, state: VehicleState | None = None) -> Observation:
+        """Observe the vehicle now.
+
+        Parameters
+        ----------
+        state : VehicleState, optional
+            The vehicle's current state if the caller has already read it (saves reading the
+            world twice); by default it is read from the world.
+        """
+        if state is None:
+            state = self.world.state_of(self.index)
         zx, zy, zs, zp = self.rng.standard_normal(4).tolist()
         sx, sy, ss, sp = self._std
         power = rotor_power_w(state.speed_mps, state.accel_mps2, self._spec, self.noise.power_mode)

@@ -177,8 +177,8 @@ class Simulation:
         while True:
             due_s = phase_s + k * self.period_s
             yield self.env.timeout(max(0.0, due_s - self.env.now))
-            obs = sensor.sample()
             state = self.world.state_of(vehicle)
+            obs = sensor.sample(state)
             observation = np.array(obs[:4])
             sample = Sample(vehicle, k, self.env.now, observation, obs.abnormal)
             self.samples.append(sample, state)
