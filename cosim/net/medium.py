@@ -455,7 +455,7 @@ class Medium:
                     frame, out, nan, below, links.all_distance_m[out], out_dbm, nan
                 )
 
-        if self.on_deliver is not None and np.any(decoded):
+        if self.on_deliver is not None and decoded.any():
             self._schedule_deliveries(frame, cand[decoded], links.delay_s[decoded])
 
         listener = self._listeners[s]
