@@ -145,17 +145,22 @@ class TraceWorld:
             axis=1,
         ).astype(np.float64)
         self._times = trace.times_s.tolist()
+        self._abnormal = np.asarray(trace.abnormal, dtype=np.bool_)
+        self._xy = np.ascontiguousarray(self._table[:, :2, :])
         self._warned = False
-        self._current = self._interpolate(self.time_s)
+        self._current: VehicleStates | None = None
+        self._positions: FloatArray | None = None
 
     def step(self, dt_s: float) -> None:
-        """Advance the replay clock by ``dt_s`` (s)."""
+        """Advance the replay clock by ``dt_s`` (s); states are interpolated when first read."""
         if not dt_s > 0.0:
             raise VehicleConfigError([("dt_s", f"expected > 0, got {dt_s}")])
         self.time_s += dt_s
-        self._current = self._interpolate(self.time_s)
+        self._current = None
+        self._positions = None
 
-    def _interpolate(self, time_s: float) -> VehicleStates:
+    def _locate(self, time_s: float) -> tuple[int, int, float, int]:
+        """Records ``i ≤ j`` around ``time_s``, the weight of ``j``, and the record labels hold."""
         times = self._times
         last = len(times) - 1
         if time_s > times[-1] + _SNAP_S and not self._warned:
@@ -171,6 +176,10 @@ class TraceWorld:
         w = 0.0 if j == i else (t - times[i]) / (times[j] - times[i])
         # a clock that sums steps lands a few ulps off the record times: snap within 1 ns
         hold = j if times[j] - t <= _SNAP_S else i
+        return i, j, w, hold
+
+    def _interpolate(self, time_s: float) -> VehicleStates:
+        i, j, w, hold = self._locate(time_s)
         table = self._table
         row = table[i] + w * (table[j] - table[i])
         heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
@@ -183,17 +192,30 @@ class TraceWorld:
             row[4],
             row[5],
             arc,
-            self.trace.abnormal[hold].astype(np.bool_),
+            self._abnormal[hold],
         )
 
     def positions_m(self) -> FloatArray:
-        """Interpolated positions (N, 2) (m)."""
-        return np.column_stack([self._current.x_m, self._current.y_m])
+        """Interpolated positions (N, 2) (m), a fresh array.
+
+        Only x and y are interpolated when the full state has not been read at this time (the
+        network asks for positions at every frame; sensing reads states only at its samples).
+        """
+        if self._positions is None:
+            if self._current is not None:
+                xy = np.stack([self._current.x_m, self._current.y_m])
+            else:
+                i, j, w, _ = self._locate(self.time_s)
+                xy = self._xy[i] + w * (self._xy[j] - self._xy[i])
+            self._positions = xy.T.copy()
+        return self._positions.copy()
 
     def states(self) -> VehicleStates:
         """Interpolated states at ``time_s`` (do not modify)."""
+        if self._current is None:
+            self._current = self._interpolate(self.time_s)
         return self._current
 
     def state_of(self, index: int) -> VehicleState:
         """One vehicle's interpolated state."""
-        return self._current.state_of(index)
+        return self.states().state_of(index)

@@ -95,6 +95,25 @@ def test_trace_world_reproduces_records(recorded: tuple[Trace, float]) -> None:
         np.testing.assert_allclose(gap, 0.0, atol=1e-9)
 
 
+def test_trace_world_positions_equal_states_whatever_is_read_first(
+    recorded: tuple[Trace, float],
+) -> None:
+    trace, lap = recorded
+    positions_first = TraceWorld(trace, arc_period_m=lap)
+    states_first = TraceWorld(trace, arc_period_m=lap)
+    for k in range(60):
+        for world in (positions_first, states_first):
+            world.step(0.07)
+        pos = positions_first.positions_m()  # only x, y interpolated
+        s = states_first.states()
+        np.testing.assert_array_equal(pos, np.c_[s.x_m, s.y_m])  # bit for bit
+        np.testing.assert_array_equal(states_first.positions_m(), pos)
+        pos[:] = np.nan  # a fresh array: changing it leaves the world alone
+        assert np.isfinite(positions_first.positions_m()).all()
+        if k % 2:
+            np.testing.assert_array_equal(positions_first.states().x_m, s.x_m)
+
+
 def test_trace_world_interpolates_linearly() -> None:
     times = np.array([0.0, 1.0, 2.0])
     n = 2
