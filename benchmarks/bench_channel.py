@@ -134,13 +134,33 @@ def measure_size(channel: Channel, loop: LoopChannel, n: int, rician: bool) -> d
     first = rng.standard_normal(n) if rician else rng.standard_exponential(n)
     draws = [first.tolist(), rng.standard_normal(n).tolist(), rng.random(n).tolist()]
 
+    def fading_draws() -> object:
+        return rng.standard_normal((2, n)) if rician else rng.standard_exponential(n)
+
     def vectorised() -> object:
         rx = channel.rx_power_dbm(TX_DBM, d, F_HZ, rng)
         return channel.decide(rx, i_mw, RATE_MBPS, FRAME_BYTES, rng)
 
+    def per_receiver_calls() -> object:
+        # The same models through the same API, one receiver per call (a per-link design).
+        out = []
+        for j in range(n):
+            rx = channel.rx_power_dbm(TX_DBM, d[j : j + 1], F_HZ, rng)
+            out.append(channel.decide(rx, i_mw[j : j + 1], RATE_MBPS, FRAME_BYTES, rng))
+        return out
+
     return {
         "n": n,
         "vec": per_call_s(vectorised),
+        "api": per_call_s(per_receiver_calls),
+        # The random numbers alone: what any implementation drawing this fading from a NumPy
+        # Generator pays per frame, vectorised at its best (one call for all receivers).
+        "draws": per_call_s(fading_draws),
+        # One more array operation each for the path loss (a log of the distances) and the
+        # decision (a comparison): together with the draws, a floor under any NumPy pipeline.
+        "floor": per_call_s(fading_draws)
+        + per_call_s(lambda: np.log10(d))
+        + per_call_s(lambda: np.less(d, 700.0)),
         "loop": per_call_s(lambda: loop.frame(d_list, i_list, rng)),
         "pre": per_call_s(lambda: loop.frame_predrawn(d_list, i_list, draws)),
     }
@@ -159,15 +179,17 @@ def table(title: str, rows: list[dict[str, float]]) -> str:
         f"**{title}**",
         "",
         "| N | vectorised (µs/frame) | decisions/s vectorised | loop (µs/frame) | decisions/s loop "
-        "| loop* (µs/frame) | speed-up vs loop | speed-up vs loop* |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| loop* (µs/frame) | speed-up vs loop | speed-up vs loop* | fading draws alone (µs) "
+        "| floor (µs) | per-receiver calls (µs/frame) | speed-up vs per-receiver calls |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         n = r["n"]
         lines.append(
             f"| {n:.0f} | {r['vec'] * 1e6:.1f} | {n / r['vec']:,.0f} | {r['loop'] * 1e6:.1f} "
             f"| {n / r['loop']:,.0f} | {r['pre'] * 1e6:.1f} | {r['loop'] / r['vec']:.1f}× "
-            f"| {r['pre'] / r['vec']:.1f}× |"
+            f"| {r['pre'] / r['vec']:.1f}× | {r['draws'] * 1e6:.1f} | {r['floor'] * 1e6:.1f} "
+            f"| {r['api'] * 1e6:.1f} | {r['api'] / r['vec']:.1f}× |"
         )
     return "\n".join(lines)
 
@@ -179,7 +201,14 @@ receiver in five with an overlapping frame. *Vectorised* is `Channel.rx_power_db
 `Channel.decide` (one call each per frame); *loop* is the same pipeline per receiver with the
 math module, drawing its fading from the same Generator one scalar at a time; *loop\\** is the
 loop with all random numbers pre-drawn as one array (only the arithmetic is looped: the fastest
-any per-receiver loop can be). Times are per frame, best of 7 repeats."""
+any per-receiver loop can be). *Fading draws alone* is one vectorised Generator call for the
+frame's random numbers (Rician: 2N standard normals; Rayleigh: N exponentials), the floor of
+any implementation that draws them from a NumPy Generator; *floor* adds the two array
+operations no pipeline can skip (one `log10` of the distances for the path loss, one comparison
+for the decision). *Per-receiver calls* uses the same models through the same API, one
+receiver per call (what a per-link design such as a per-receiver analogue-model chain pays);
+it is shown for scale, the targets are judged against the math-module loop. Times are per
+frame, best of 7 repeats."""
 
 
 def target_lines(rows: list[dict[str, float]]) -> list[str]:
@@ -203,8 +232,12 @@ def target_lines(rows: list[dict[str, float]]) -> list[str]:
         f"whatever N (about twenty NumPy calls and two Generator calls) plus ≈ {slope_ns:.0f} ns "
         f"per receiver (mostly the two normal draws of the Rician gain); the loop costs "
         f"≈ {loop_ns:.0f} ns per receiver. A 30× ratio at N = 100 would need the whole frame in "
-        f"{r100['loop'] / 30 * 1e6:.1f} µs, below the fixed cost of the NumPy calls themselves, "
-        "so it is out of reach against a math-module loop this fast; the ratio grows towards "
+        f"{r100['loop'] / 30 * 1e6:.1f} µs; drawing its 200 standard normals alone (the exact "
+        f"Rician gain is a complex Gaussian, drawn from the caller's Generator) costs "
+        f"{r100['draws'] * 1e6:.1f} µs in one NumPy call, and with one log and one comparison "
+        f"the floor of any NumPy pipeline is {r100['floor'] * 1e6:.1f} µs "
+        f"({r100['loop'] / r100['floor']:.0f}× the loop at best), before the Protocol calls, the "
+        "dB conversions and the overlap rule. The ratio grows towards "
         f"{loop_ns / max(slope_ns, 1e-9):.0f}× as N grows.",
     ]
     return lines

@@ -1,11 +1,18 @@
-"""The kernel's network part alone: emergency_stop with motion replayed from a recorded trace.
+"""The network part alone: emergency_stop with motion replayed from a recorded trace.
 
     python benchmarks/bench_kernel.py [--repeat 5] [--markdown docs/perf/kernel.md]
 
-The emergency-stop world is recorded once at 10 Hz; the run then replays it (TraceWorld, stepped
-at 10 Hz) with awareness off, so the cost is sampling, 802.11p access, the channel and the
-frame log. Side by side, in the same process: a bare SimPy loop doing the same number of events
-(one process yielding timeouts), which is the floor any SimPy model pays per event.
+The emergency-stop world is recorded once at 10 Hz and replayed (TraceWorld, stepped at 10 Hz)
+in two ways, with the scenario's radio and channel (18 Mbps, Friis, Rician K = 3, threshold):
+
+- **network alone**: the replayed positions drive the 802.11p stations and the medium directly;
+  each vehicle beacons a 74 B frame at 10 Hz from a random phase, every decoded frame goes to a
+  consumer at its arrival time; no sensing. This is the network part the target is about.
+- **kernel, replayed motion**: :class:`cosim.kernel.Simulation` with the replayed world and
+  awareness off, so sensing, the sample recorder and the frame log come on top.
+
+Side by side, in the same process: a bare SimPy loop doing the same number of events (one
+process yielding timeouts), which is the floor any SimPy model pays per event.
 """
 
 from __future__ import annotations
@@ -14,11 +21,16 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
 import simpy
 
 from agents.worlds import TraceWorld, build_world, record_trace
 from cosim.kernel import Simulation
-from cosim.scenario import load_scenario
+from cosim.net.frames import Frame, FrameLog
+from cosim.net.medium import Medium
+from cosim.net.station import Station
+from cosim.scenario import Scenario, load_scenario
+from cosim.seeds import Purpose, Role, Streams
 from cosim.worlds import world_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,6 +52,68 @@ def replay_run(trace_world: TraceWorld) -> tuple[float, int, float]:
     return wall, events_processed(sim.env), scenario.scenario.duration_s
 
 
+def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, float]:
+    """(wall s, events, simulated s) of the stations and medium alone on replayed positions."""
+    start = time.perf_counter()
+    env = simpy.Environment()
+    radio = scenario.radio
+    n = len(trace_world.names)
+    streams = Streams(scenario.scenario.seed, Role.RUN)
+    path_loss, fading, reception = scenario.channel.models()
+    delivered = [0]
+
+    def consume(frame: Frame, receiver: int, rx_time_s: float) -> None:
+        delivered[0] += 1
+
+    medium = Medium(
+        env,
+        trace_world.positions_m,
+        path_loss,
+        fading,
+        reception,
+        freq_hz=radio.frequency_hz,
+        tx_power_dbm=np.full(n, radio.tx_power_dbm),
+        link_rngs=streams.generators(Purpose.LINK_FADING, n),
+        decision_rngs=streams.generators(Purpose.RX_DECISION, n),
+        ed_threshold_dbm=radio.ed_threshold_dbm,
+        cutoff_dbm=radio.cutoff_dbm,
+        log=FrameLog(log_out_of_range=True),
+        on_deliver=consume,
+    )
+    period_s = 1.0 / scenario.traffic.sample_rate_hz
+    frame_bytes = scenario.traffic.frame_bytes
+
+    def beacon(station: Station, phase_s: float) -> simpy.events.ProcessGenerator:
+        yield env.timeout(phase_s)
+        while True:
+            station.send(frame_bytes, None)
+            yield env.timeout(period_s)
+
+    def motion(dt_s: float) -> simpy.events.ProcessGenerator:
+        while True:
+            yield env.timeout(dt_s)
+            trace_world.step(dt_s)
+
+    for i in range(n):
+        station = Station(
+            env,
+            medium,
+            i,
+            radio.access_category,
+            radio.data_rate_mbps,
+            rng=streams.generator(Purpose.MAC_BACKOFF, i),
+            queue_limit=radio.queue_limit,
+        )
+        phase = float(streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0.0, period_s))
+        env.process(beacon(station, phase))
+    env.process(motion(scenario.mobility.motion_step_s))
+    env.run(until=scenario.scenario.duration_s)
+    wall = time.perf_counter() - start
+    if delivered[0] == 0:
+        raise RuntimeError("no frame was delivered: the benchmark is not measuring the network")
+    return wall, events_processed(env), scenario.scenario.duration_s
+
+
 def bare_loop_s(n_events: int) -> float:
     """Wall time of a bare SimPy process yielding ``n_events`` timeouts."""
     env = simpy.Environment()
@@ -54,39 +128,79 @@ def bare_loop_s(n_events: int) -> float:
     return time.perf_counter() - start
 
 
+def decide_call_s(scenario: Scenario, repeats: int = 7, calls: int = 20_000) -> float:
+    """Best mean time (s) of one ``reception.decide`` on one receiver, no overlap (the Protocol
+    call every frame of a 2-vehicle run makes at its end)."""
+    _, _, reception = scenario.channel.models()
+    rx_dbm = np.array([-60.0])
+    interference_mw = np.zeros(1)
+    rng = np.random.default_rng(0)
+    rate, size = scenario.radio.data_rate_mbps, scenario.traffic.frame_bytes
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            reception.decide(rx_dbm, interference_mw, rate, size, rng)
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--markdown", type=Path)
     args = parser.parse_args()
+    if args.repeat < 1:
+        raise SystemExit("--repeat must be at least 1")
     scenario = load_scenario(ROOT / "scenarios" / "emergency_stop.toml", OVERRIDES)
     world = build_world(world_config(scenario.mobility))
     lap_m = world.track.length_m  # type: ignore[attr-defined]
     trace = record_trace(world, 0.02, int(scenario.scenario.duration_s / 0.02) + 50, record_every=5)
-    best: tuple[float, int, float] | None = None
-    bare = float("inf")
-    for _ in range(args.repeat):
-        result = replay_run(TraceWorld(trace, arc_period_m=lap_m))
-        if best is None or result[0] < best[0]:
-            best = result
-        bare = min(bare, bare_loop_s(result[1]))
-    if best is None:
-        raise SystemExit("--repeat must be at least 1")
-    wall, events, sim_s = best
-    per_event = wall / events * 1e6
-    bare_per_event = bare / events * 1e6
+    rows = []
+    network_per_frame: tuple[float, float] = (0.0, 0.0)
+    for label, run in (
+        ("network alone", lambda: network_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
+        ("kernel, replayed motion", lambda: replay_run(TraceWorld(trace, arc_period_m=lap_m))),
+    ):
+        best: tuple[float, int, float] | None = None
+        bare = float("inf")
+        for _ in range(args.repeat):
+            result = run()
+            if best is None or result[0] < best[0]:
+                best = result
+            bare = min(bare, bare_loop_s(result[1]))
+        assert best is not None
+        wall, events, sim_s = best
+        per_event = wall / events * 1e6
+        bare_per_event = bare / events * 1e6
+        if label == "network alone":
+            frames = sim_s * scenario.traffic.sample_rate_hz * len(trace.names)
+            network_per_frame = (3 * bare / frames * 1e6, wall / frames * 1e6)
+        rows.append(
+            f"| {label} | {sim_s:g} | {wall:.3f} | {sim_s / wall:,.0f} | {events} | "
+            f"{per_event:.2f} | {bare_per_event:.2f} | {per_event / bare_per_event:.1f} |"
+        )
+    decide_us = decide_call_s(scenario) * 1e6
     lines = [
-        "## Kernel, network part alone (`benchmarks/bench_kernel.py`)",
+        "## Network part alone, emergency stop replayed (`benchmarks/bench_kernel.py`)",
         "",
-        "emergency_stop (2 vehicles, 10 Hz samples in frames of 74 B, 18 Mbps, Friis + Rician",
-        "K = 3, threshold reception), motion replayed from a 10 Hz trace, awareness off; best of",
-        f"{args.repeat}; the bare SimPy loop is measured in the same process.",
+        "emergency_stop (2 vehicles, 10 Hz frames of 74 B, 18 Mbps, Friis + Rician K = 3,",
+        "threshold reception), motion replayed from a 10 Hz trace. *Network alone*: stations and",
+        "medium on the replayed positions, beacons at 10 Hz, decoded frames to a consumer; the",
+        "target (≥ 2000× real time, per-event cost ≤ 3× bare SimPy) is about this row. *Kernel*:",
+        "the whole `Simulation` with the replayed world, awareness off (sensing and the sample",
+        f"recorder on top). Wall time includes building the run; best of {args.repeat}; the bare",
+        "SimPy loop (same number of events) is measured in the same process.",
         "",
-        "| simulated (s) | wall (s) | × real time | events | µs per event "
-        "| bare SimPy µs per event | ratio | target |",
+        "| run | simulated (s) | wall (s) | × real time | events | µs per event "
+        "| bare SimPy µs per event | ratio |",
         "|---|---|---|---|---|---|---|---|",
-        f"| {sim_s:g} | {wall:.3f} | {sim_s / wall:,.0f} | {events} | {per_event:.2f} | "
-        f"{bare_per_event:.2f} | {per_event / bare_per_event:.1f} | ≥ 2000× real time; ratio ≤ 3 |",
+        *rows,
+        "",
+        f"Per frame, a ratio of 3 would allow {network_per_frame[0]:.1f} µs for everything the",
+        f"network does (the network-alone run spends {network_per_frame[1]:.1f} µs); one call of",
+        f"`reception.decide` for the frame's single receiver costs {decide_us:.1f} µs by itself",
+        "(threshold model, no overlap, measured in this process).",
     ]
     text = "\n".join(lines) + "\n"
     print(text)

@@ -78,8 +78,8 @@ def beaconing_run(
     """Every station beacons at 10 Hz from a random phase; returns timings and counts.
 
     With ``speed_mps > 0`` all vehicles move along x at that speed, positions updated every
-    ``tick_s`` by a SimPy process (a stand-in for the kernel's motion tick), so each sender's
-    links are recomputed at its first frame after every tick.
+    ``tick_s`` by a SimPy process (a stand-in for the kernel's motion tick), so the first frame
+    after every tick recomputes the links (all senders' at once, see ``cosim.net.links``).
     """
     n = positions_m.shape[0]
     env = simpy.Environment()
@@ -226,8 +226,8 @@ def main() -> None:
         "≈ 550 m. `line` = all on a 100 m line (every frame reaches every station, the worst "
         "case); `road` = 20 m spacing (N·20 m of road, ≤ ≈ 55 candidate receivers per frame); "
         "`road, moving` = the same at 30 m/s with positions updated by a 10 Hz motion tick, so "
-        "distances and path gains to all N are recomputed per sender and tick (parked layouts "
-        "reuse them). `rows` = (frame, receiver) records."
+        "every tick's first frame recomputes all senders' distances and path gains at once "
+        "(parked layouts reuse them). `rows` = (frame, receiver) records."
     )
     emit()
     emit(
