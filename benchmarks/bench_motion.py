@@ -164,8 +164,12 @@ def main() -> None:
             r, lambda: time_calls(step_and_states, n_calls // 4) * 4
         ),
         "`VehicleSensor.sample()`": best_of(r, lambda: time_calls(sensor.sample, n_calls)),
-        "`TraceWorld.step(0.02)` (2 vehicles)": best_of(
-            r, lambda: time_calls(lambda: replay.step(1e-6), n_calls)
+        # (replay steps of 1 µs keep every call inside the trace; cost does not depend on dt)
+        "`TraceWorld.step()` then `positions_m()` (2 vehicles)": best_of(
+            r, lambda: time_calls(lambda: (replay.step(1e-6), replay.positions_m()), n_calls)
+        ),
+        "`TraceWorld.step()` then `states()` (2 vehicles)": best_of(
+            r, lambda: time_calls(lambda: (replay.step(1e-6), replay.states()), n_calls)
         ),
     }
     lines += ["| call | µs per call |", "|---|---:|"]

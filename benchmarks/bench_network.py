@@ -272,12 +272,13 @@ def main() -> None:
         emit(f"- {label}: {value:,.1f} — {'met' if met else 'NOT met'}")
     emit()
     emit(
-        "Where the time goes (cProfile, two vehicles): per frame three SimPy events (the "
-        "beacon driver's timeout, the access timer, the end of transmission), about 20 NumPy "
-        "calls on tiny arrays (~0.3–1 µs each) and one `reception.decide` call — ~7 µs for the "
-        "threshold model, ~28 µs for SINR/NIST on one receiver. `decide` alone is worth more "
-        "than three bare SimPy events, so a per-event ratio ≤ 3× is out of reach while the "
-        "channel is called once per frame through NumPy; the per-row cost (µs per row) is what "
+        "Where the time goes (two vehicles): per frame three SimPy events (the beacon "
+        "driver's timeout, the access timer, the end of transmission), about 20 NumPy calls on "
+        "tiny arrays (~0.3–1 µs each) and one `reception.decide` call — ≈ 3.6 µs for the "
+        "threshold model, ≈ 11.5 µs for SINR/NIST on one receiver (timed alone, 2026-12-13). "
+        "`decide` alone takes two thirds of the ≈ 5.4 µs per frame a ratio of 3 allows (3 "
+        "events × 3 × 0.6 µs), so a per-event ratio ≤ 3× is out of reach while the channel "
+        "is called once per frame through NumPy; the per-row cost (µs per row) is what "
         "vectorisation buys as N grows. Costs grow with the number of (frame, receiver) rows: "
         "all-in-range lines grow ~N² per simulated second, the 20 m-spaced road ~N. ns-3 for "
         "scale: 50 vehicles ≈ 2.5× real time, 100 vehicles ≈ 0.15× on this machine."
