@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from channel.path_loss import FriisPathLoss, LogDistancePathLoss
-from cosim.net import links as links_module
 from cosim.net.links import LinkTable, PositionsShapeError
 from cosim.net.phy import SPEED_OF_LIGHT_MPS
 
@@ -39,33 +38,50 @@ def loop_links(
     return out
 
 
-@pytest.mark.parametrize("pairs_per_block", [1 << 16, 7, 1])
+def snapshots(n: int, rng: np.random.Generator, count: int) -> list[np.ndarray]:
+    first = rng.uniform(0.0, 400.0, (n, 2))
+    first[4] = first[3] + 0.2  # co-located pair: clamped to MIN_DISTANCE_M before path loss
+    return [first + k * rng.uniform(-3.0, 3.0, (n, 2)) for k in range(count)]
+
+
 @pytest.mark.parametrize("path_loss", [FriisPathLoss(), LogDistancePathLoss(exponent=3.0)])
-def test_links_equal_a_per_pair_loop(
-    monkeypatch: pytest.MonkeyPatch, pairs_per_block: int, path_loss: FriisPathLoss
-) -> None:
-    monkeypatch.setattr(links_module, "PAIRS_PER_BLOCK", pairs_per_block)
+def test_links_equal_a_per_pair_loop(path_loss: FriisPathLoss) -> None:
     rng = np.random.default_rng(3)
     n = 13
-    pos = rng.uniform(0.0, 400.0, (n, 2))
-    pos[4] = pos[3] + 0.2  # co-located pair: clamped to MIN_DISTANCE_M before path loss
     tx_dbm = rng.uniform(10.0, 23.0, n)
-    table = LinkTable(lambda: pos, path_loss, FREQ_HZ, tx_dbm, CUTOFF_DBM, MIN_DISTANCE_M)
+    current = {"pos": np.zeros((n, 2))}
+    table = LinkTable(
+        lambda: current["pos"], path_loss, FREQ_HZ, tx_dbm, CUTOFF_DBM, MIN_DISTANCE_M
+    )
+    for pos in snapshots(n, rng, 3):
+        current["pos"] = pos
+        table.refresh()
+        for sender in [5, 0, 12, 3, 4, 1, 2, 6, 7, 8, 9, 10, 11]:  # any order of first use
+            got = table.links(sender)
+            want = loop_links(pos, tx_dbm, sender, path_loss)
+            assert got.sender == sender
+            assert got.receivers.tolist() == want["receivers"]
+            for key in ("distance_m", "delay_s", "mean_rx_dbm", "mean_rx_mw"):
+                np.testing.assert_allclose(getattr(got, key), want[key], rtol=1e-12, atol=0.0)
+            others = [r for r in range(n) if r != sender]
+            assert got.out_of_range().tolist() == sorted(set(others) - set(want["receivers"]))
+            assert got.within.tolist() == [r in want["receivers"] for r in range(n)]
+            np.testing.assert_allclose(
+                got.all_distance_m[others], np.hypot(*(pos[others] - pos[sender]).T), rtol=1e-12
+            )
+            assert table.links(sender) is got  # cached until the positions change
+
+
+def test_all_in_range_and_single_station() -> None:
+    pos = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 30.0]])
+    table = LinkTable(lambda: pos, FriisPathLoss(), FREQ_HZ, np.full(3, 20.0), -200.0, 1.0)
     table.refresh()
-    for sender in [5, 0, 12, 3, 4, 1, 2, 6, 7, 8, 9, 10, 11]:  # any order of first use
-        got = table.links(sender)
-        want = loop_links(pos, tx_dbm, sender, path_loss)
-        assert got.sender == sender
-        assert got.receivers.tolist() == want["receivers"]
-        for key in ("distance_m", "delay_s", "mean_rx_dbm", "mean_rx_mw"):
-            np.testing.assert_allclose(getattr(got, key), want[key], rtol=1e-12, atol=0.0)
-        others = [r for r in range(n) if r != sender]
-        assert got.out_of_range().tolist() == sorted(set(others) - set(want["receivers"]))
-        assert got.within.tolist() == [r in want["receivers"] for r in range(n)]
-        np.testing.assert_allclose(
-            got.all_distance_m[others], np.hypot(*(pos[others] - pos[sender]).T), rtol=1e-12
-        )
-        assert table.links(sender) is got  # cached until the positions change
+    assert table.links(1).receivers.tolist() == [0, 2]
+    assert table.links(1).out_of_range().shape == (0,)
+    alone = LinkTable(lambda: pos[:1], FriisPathLoss(), FREQ_HZ, np.full(1, 20.0), -200.0, 1.0)
+    alone.refresh()
+    assert alone.links(0).receivers.shape == (0,)
+    assert alone.links(0).out_of_range().shape == (0,)
 
 
 def test_moved_positions_recompute_and_unchanged_positions_reuse() -> None:
