@@ -120,16 +120,19 @@ class ThresholdReception:
             return Reception(
                 decoded=~below, cause=below.view(np.int8), sinr_db=np.full(rx.shape, np.inf)
             )
-        # log10(0) = −inf gives SIR = +inf where nothing overlaps: never lost to interference.
-        with np.errstate(divide="ignore"):
-            sir_db = np.log10(interference)
-        sir_db *= -10.0
-        sir_db += rx
-        lost = sir_db < capture
-        np.greater(lost, below, out=lost)  # lost to interference only where not already below
-        cause = lost.view(np.int8) * _INTERFERENCE
-        cause += below.view(np.int8) * _BELOW
-        return Reception(decoded=cause == 0, cause=cause, sinr_db=sir_db)
+        # Only the receivers with an interferer need the ratio (usually a small subset).
+        hit = np.flatnonzero(interference)
+        sir_hit_db = np.log10(interference[hit])
+        sir_hit_db *= -10.0
+        sir_hit_db += rx[hit]
+        sir_db = np.full(rx.shape, np.inf)
+        sir_db[hit] = sir_hit_db
+        cause = below.view(np.int8).copy()
+        lost_to_interference = hit[(sir_hit_db < capture) & ~below[hit]]
+        cause[lost_to_interference] = _INTERFERENCE
+        decoded = ~below
+        decoded[lost_to_interference] = False
+        return Reception(decoded=decoded, cause=cause, sinr_db=sir_db)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -122,6 +123,22 @@ def test_threshold_reports_signal_to_interference_ratio() -> None:
     )
     assert out.sinr_db[0] == math.inf
     assert out.sinr_db[1] == pytest.approx(10.0)
+
+
+def test_threshold_ratio_and_types_when_a_fade_is_total() -> None:
+    # A zero fading gain gives rx = −inf dBm: below sensitivity, and the ratio stays +inf where
+    # nothing overlaps even though another receiver of the frame has an interferer.
+    rx = np.array([-np.inf, -70.0, -np.inf])
+    i_mw = np.array([0.0, 1e-8, 1e-8])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning from −inf arithmetic
+        out = ThresholdReception().decide(rx, i_mw, 3.0, 74, np.random.default_rng(0))
+    assert out.sinr_db[0] == math.inf
+    assert out.sinr_db[1] == pytest.approx(10.0)
+    assert out.sinr_db[2] == -math.inf
+    assert out.cause.tolist() == [LossCause.BELOW_SENSITIVITY, 0, LossCause.BELOW_SENSITIVITY]
+    assert out.cause.dtype == np.int8 and out.decoded.dtype == np.bool_
+    assert out.decoded.tolist() == [False, True, False]
 
 
 def test_threshold_capture_boundary_and_override() -> None:
