@@ -6,6 +6,7 @@ import bisect
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -145,8 +146,8 @@ class TraceWorld:
             axis=1,
         ).astype(np.float64)
         self._times = trace.times_s.tolist()
-        self._abnormal = np.asarray(trace.abnormal, dtype=np.bool_)
-        self._xy = np.ascontiguousarray(self._table[:, :2, :])
+        self._abnormal = np.array(trace.abnormal, dtype=np.bool_)  # own copy: states share it
+        self._abnormal.flags.writeable = False
         self._warned = False
         self._current: VehicleStates | None = None
         self._positions: FloatArray | None = None
@@ -178,13 +179,14 @@ class TraceWorld:
         hold = j if times[j] - t <= _SNAP_S else i
         return i, j, w, hold
 
-    def _interpolate(self, time_s: float) -> VehicleStates:
+    def _interpolate(self, time_s: float) -> tuple[VehicleStates, FloatArray]:
+        """States at ``time_s`` and the positions (N, 2) they hold."""
         i, j, w, hold = self._locate(time_s)
         table = self._table
         row = table[i] + w * (table[j] - table[i])
         heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
         arc = np.mod(row[6], self._period) if self._period is not None else row[6]
-        return VehicleStates(
+        states = VehicleStates(
             row[0],
             row[1],
             heading,
@@ -194,26 +196,18 @@ class TraceWorld:
             arc,
             self._abnormal[hold],
         )
+        return states, row[:2].T.copy()
 
     def positions_m(self) -> FloatArray:
-        """Interpolated positions (N, 2) (m), a fresh array.
-
-        Only x and y are interpolated when the full state has not been read at this time (the
-        network asks for positions at every frame; sensing reads states only at its samples).
-        """
+        """Interpolated positions (N, 2) (m), a fresh array."""
         if self._positions is None:
-            if self._current is not None:
-                xy = np.stack([self._current.x_m, self._current.y_m])
-            else:
-                i, j, w, _ = self._locate(self.time_s)
-                xy = self._xy[i] + w * (self._xy[j] - self._xy[i])
-            self._positions = xy.T.copy()
-        return self._positions.copy()
+            self.states()
+        return cast(FloatArray, self._positions).copy()
 
     def states(self) -> VehicleStates:
-        """Interpolated states at ``time_s`` (do not modify)."""
+        """Interpolated states at ``time_s`` (do not modify); computed once per step."""
         if self._current is None:
-            self._current = self._interpolate(self.time_s)
+            self._current, self._positions = self._interpolate(self.time_s)
         return self._current
 
     def state_of(self, index: int) -> VehicleState:

@@ -114,6 +114,24 @@ def test_trace_world_positions_equal_states_whatever_is_read_first(
             np.testing.assert_array_equal(positions_first.states().x_m, s.x_m)
 
 
+def test_trace_world_warns_once_past_the_end(
+    recorded: tuple[Trace, float], caplog: pytest.LogCaptureFixture
+) -> None:
+    trace, lap = recorded
+    world = TraceWorld(trace, arc_period_m=lap)
+    world.step(float(trace.times_s[-1]))  # exactly the last record: no warning
+    world.positions_m()
+    assert not caplog.records
+    last = world.states()
+    for _ in range(3):
+        world.step(0.5)
+        np.testing.assert_array_equal(world.positions_m(), np.c_[last.x_m, last.y_m])
+        world.states()
+    warnings = [r for r in caplog.records if "past its end" in r.getMessage()]
+    assert len(warnings) == 1
+    assert not world.states().abnormal.flags.writeable  # shared with the world: read-only
+
+
 def test_trace_world_interpolates_linearly() -> None:
     times = np.array([0.0, 1.0, 2.0])
     n = 2
