@@ -41,6 +41,7 @@ K = 3.0
 RATE_MBPS = 6.0
 FRAME_BYTES = 74
 SIZES = (1, 10, 100, 1000)
+BLOCK_FRAMES = 64
 C_MPS = 299_792_458.0
 
 # Union-bound spectra (d, c_d) per (b, code rate), for the loop's NIST model.
@@ -135,7 +136,25 @@ def measure_size(channel: Channel, loop: LoopChannel, n: int, rician: bool) -> d
     draws = [first.tolist(), rng.standard_normal(n).tolist(), rng.random(n).tolist()]
 
     def fading_draws() -> object:
-        return rng.standard_normal((2, n)) if rician else rng.standard_exponential(n)
+        # drawn for BLOCK_FRAMES frames at once, as the medium pre-draws them (amortised)
+        shape = (BLOCK_FRAMES, 2, n) if rician else (BLOCK_FRAMES, n)
+        return rng.standard_normal(shape) if rician else rng.standard_exponential(shape)
+
+    predrawn = rng.standard_normal((2, n))
+    los_over_sigma = loop.los / loop.sigma
+    # ζ P_t G(d) ≥ S  ⟺  ζ/σ² ≥ S / (σ² P_t G(1 m)) · d²  (Friis, α = 2, linear units)
+    scale = 10 ** ((loop.sens - TX_DBM - loop.g1m_db) / 10) / loop.sigma**2
+
+    def least_arithmetic() -> object:
+        if rician:
+            x = predrawn[0] + los_over_sigma
+            x *= x
+            x += predrawn[1] * predrawn[1]
+        else:
+            x = predrawn[0]  # stands for the Exp(1) gain ζ (the scale differs; the cost does not)
+        d2 = d * d
+        d2 *= scale
+        return x >= d2
 
     def vectorised() -> object:
         rx = channel.rx_power_dbm(TX_DBM, d, F_HZ, rng)
@@ -153,14 +172,12 @@ def measure_size(channel: Channel, loop: LoopChannel, n: int, rician: bool) -> d
         "n": n,
         "vec": per_call_s(vectorised),
         "api": per_call_s(per_receiver_calls),
-        # The random numbers alone: what any implementation drawing this fading from a NumPy
-        # Generator pays per frame, vectorised at its best (one call for all receivers).
-        "draws": per_call_s(fading_draws),
-        # One more array operation each for the path loss (a log of the distances) and the
-        # decision (a comparison): together with the draws, a floor under any NumPy pipeline.
-        "floor": per_call_s(fading_draws)
-        + per_call_s(lambda: np.log10(d))
-        + per_call_s(lambda: np.less(d, 700.0)),
+        # The random numbers alone, per frame: what an implementation drawing this fading from
+        # a NumPy Generator pays at best (many frames' worth per call).
+        "draws": per_call_s(fading_draws) / BLOCK_FRAMES,
+        # The least NumPy work of an exact decision without overlaps: the draws, then the
+        # Rician gain |ν + σ(x + iy)|² / σ² and the threshold in linear units (7 operations).
+        "floor": per_call_s(fading_draws) / BLOCK_FRAMES + per_call_s(least_arithmetic),
         "loop": per_call_s(lambda: loop.frame(d_list, i_list, rng)),
         "pre": per_call_s(lambda: loop.frame_predrawn(d_list, i_list, draws)),
     }
@@ -201,14 +218,15 @@ receiver in five with an overlapping frame. *Vectorised* is `Channel.rx_power_db
 `Channel.decide` (one call each per frame); *loop* is the same pipeline per receiver with the
 math module, drawing its fading from the same Generator one scalar at a time; *loop\\** is the
 loop with all random numbers pre-drawn as one array (only the arithmetic is looped: the fastest
-any per-receiver loop can be). *Fading draws alone* is one vectorised Generator call for the
-frame's random numbers (Rician: 2N standard normals; Rayleigh: N exponentials), the floor of
-any implementation that draws them from a NumPy Generator; *floor* adds the two array
-operations no pipeline can skip (one `log10` of the distances for the path loss, one comparison
-for the decision). *Per-receiver calls* uses the same models through the same API, one
-receiver per call (what a per-link design such as a per-receiver analogue-model chain pays);
-it is shown for scale, the targets are judged against the math-module loop. Times are per
-frame, best of 7 repeats."""
+any per-receiver loop can be). *Fading draws alone* is the cost per frame of the frame's random
+numbers (Rician: 2N standard normals; Rayleigh: N exponentials) drawn for 64 frames in one
+Generator call, the cheapest way to take them from a NumPy Generator; *floor* adds the least
+arithmetic an exact Friis + Rician threshold decision without overlaps needs, in linear units
+(Rician: seven array operations, the gain from the normals, d² and the comparison; Rayleigh:
+three): the least any NumPy pipeline costs per frame (the SINR rows show it for scale).
+*Per-receiver calls* uses the same models through the same API, one receiver per call (what a
+per-link design such as a per-receiver analogue-model chain pays); it is shown for scale, the
+targets are judged against the math-module loop. Times are per frame, best of 7 repeats."""
 
 
 def target_lines(rows: list[dict[str, float]]) -> list[str]:
@@ -232,12 +250,13 @@ def target_lines(rows: list[dict[str, float]]) -> list[str]:
         f"whatever N (about twenty NumPy calls and two Generator calls) plus ≈ {slope_ns:.0f} ns "
         f"per receiver (mostly the two normal draws of the Rician gain); the loop costs "
         f"≈ {loop_ns:.0f} ns per receiver. A 30× ratio at N = 100 would need the whole frame in "
-        f"{r100['loop'] / 30 * 1e6:.1f} µs; drawing its 200 standard normals alone (the exact "
-        f"Rician gain is a complex Gaussian, drawn from the caller's Generator) costs "
-        f"{r100['draws'] * 1e6:.1f} µs in one NumPy call, and with one log and one comparison "
-        f"the floor of any NumPy pipeline is {r100['floor'] * 1e6:.1f} µs "
-        f"({r100['loop'] / r100['floor']:.0f}× the loop at best), before the Protocol calls, the "
-        "dB conversions and the overlap rule. The ratio grows towards "
+        f"{r100['loop'] / 30 * 1e6:.1f} µs; its 200 standard normals alone (the exact Rician "
+        f"gain is a complex Gaussian, drawn from the caller's Generator) cost "
+        f"{r100['draws'] * 1e6:.1f} µs per frame even drawn 64 frames at a time, and with "
+        f"the least arithmetic of an exact decision a NumPy pipeline needs "
+        f"{r100['floor'] * 1e6:.1f} µs ({r100['loop'] / r100['floor']:.0f}× the loop at best), "
+        "before the Protocol calls, the dB conversions and the overlap rule. The ratio grows "
+        "towards "
         f"{loop_ns / max(slope_ns, 1e-9):.0f}× as N grows.",
     ]
     return lines

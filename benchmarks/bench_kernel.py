@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import simpy
+from decide_cost import decide_call_s
 
 from agents.worlds import TraceWorld, build_world, record_trace
 from cosim.kernel import Simulation
@@ -128,23 +129,6 @@ def bare_loop_s(n_events: int) -> float:
     return time.perf_counter() - start
 
 
-def decide_call_s(scenario: Scenario, repeats: int = 7, calls: int = 20_000) -> float:
-    """Best mean time (s) of one ``reception.decide`` on one receiver, no overlap (the Protocol
-    call every frame of a 2-vehicle run makes at its end)."""
-    _, _, reception = scenario.channel.models()
-    rx_dbm = np.array([-60.0])
-    interference_mw = np.zeros(1)
-    rng = np.random.default_rng(0)
-    rate, size = scenario.radio.data_rate_mbps, scenario.traffic.frame_bytes
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            reception.decide(rx_dbm, interference_mw, rate, size, rng)
-        best = min(best, (time.perf_counter() - start) / calls)
-    return best
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
@@ -157,30 +141,26 @@ def main() -> None:
     lap_m = world.track.length_m  # type: ignore[attr-defined]
     trace = record_trace(world, 0.02, int(scenario.scenario.duration_s / 0.02) + 50, record_every=5)
     rows = []
-    network_per_frame: tuple[float, float] = (0.0, 0.0)
+    budget_us = network_us = 0.0  # per frame: what a ratio of 3 allows, what the network spends
     for label, run in (
         ("network alone", lambda: network_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
         ("kernel, replayed motion", lambda: replay_run(TraceWorld(trace, arc_period_m=lap_m))),
     ):
-        best: tuple[float, int, float] | None = None
-        bare = float("inf")
-        for _ in range(args.repeat):
-            result = run()
-            if best is None or result[0] < best[0]:
-                best = result
-            bare = min(bare, bare_loop_s(result[1]))
-        assert best is not None
-        wall, events, sim_s = best
+        results = [run() for _ in range(args.repeat)]
+        wall, events, sim_s = min(results)
+        bare = min(bare_loop_s(events) for _ in range(args.repeat))
         per_event = wall / events * 1e6
         bare_per_event = bare / events * 1e6
         if label == "network alone":
             frames = sim_s * scenario.traffic.sample_rate_hz * len(trace.names)
-            network_per_frame = (3 * bare / frames * 1e6, wall / frames * 1e6)
+            budget_us, network_us = 3 * bare / frames * 1e6, wall / frames * 1e6
         rows.append(
             f"| {label} | {sim_s:g} | {wall:.3f} | {sim_s / wall:,.0f} | {events} | "
             f"{per_event:.2f} | {bare_per_event:.2f} | {per_event / bare_per_event:.1f} |"
         )
-    decide_us = decide_call_s(scenario) * 1e6
+    reception = scenario.channel.models()[2]
+    rate_mbps, frame_bytes = scenario.radio.data_rate_mbps, scenario.traffic.frame_bytes
+    decide_us = decide_call_s(reception, rate_mbps, frame_bytes) * 1e6
     lines = [
         "## Network part alone, emergency stop replayed (`benchmarks/bench_kernel.py`)",
         "",
@@ -197,8 +177,8 @@ def main() -> None:
         "|---|---|---|---|---|---|---|---|",
         *rows,
         "",
-        f"Per frame, a ratio of 3 would allow {network_per_frame[0]:.1f} µs for everything the",
-        f"network does (the network-alone run spends {network_per_frame[1]:.1f} µs); one call of",
+        f"Per frame, a ratio of 3 would allow {budget_us:.1f} µs for everything the",
+        f"network does (the network-alone run spends {network_us:.1f} µs); one call of",
         f"`reception.decide` for the frame's single receiver costs {decide_us:.1f} µs by itself",
         "(threshold model, no overlap, measured in this process).",
     ]

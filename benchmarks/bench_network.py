@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import simpy
+from decide_cost import decide_call_s
 from simpy.core import EventPriority
 from simpy.events import NORMAL
 
@@ -216,6 +217,7 @@ def main() -> None:
             if reception == "threshold" and not deliver:
                 key["two"] = r.speedup
                 key["ratio"] = per_event / bare_per_event
+                key["bare_us"] = bare_per_event
     emit()
 
     # 2. N vehicles.
@@ -271,13 +273,20 @@ def main() -> None:
         met = value >= target if higher else value <= target
         emit(f"- {label}: {value:,.1f} — {'met' if met else 'NOT met'}")
     emit()
+    decide_us = {
+        name: decide_call_s(build("reception", name, {}), RATE_MBPS, FRAME_BYTES) * 1e6
+        for name in ("threshold", "sinr")
+    }
+    bare_us = key["bare_us"]
     emit(
         "Where the time goes (two vehicles): per frame three SimPy events (the beacon "
         "driver's timeout, the access timer, the end of transmission), about 20 NumPy calls on "
-        "tiny arrays (~0.3–1 µs each) and one `reception.decide` call — ≈ 3.6 µs for the "
-        "threshold model, ≈ 11.5 µs for SINR/NIST on one receiver (timed alone, 2026-12-13). "
-        "`decide` alone takes two thirds of the ≈ 5.4 µs per frame a ratio of 3 allows (3 "
-        "events × 3 × 0.6 µs), so a per-event ratio ≤ 3× is out of reach while the channel "
+        "tiny arrays (~0.3–1 µs each) and one `reception.decide` call, measured alone in this "
+        f"run: {decide_us['threshold']:.1f} µs for the threshold model, "
+        f"{decide_us['sinr']:.1f} µs for SINR/NIST on one receiver. `decide` alone takes "
+        f"{decide_us['threshold'] / (3 * 3 * bare_us):.0%} of the "
+        f"{3 * 3 * bare_us:.1f} µs per frame a ratio of 3 allows (3 events × 3 × "
+        f"{bare_us:.2f} µs), so a per-event ratio ≤ 3× is out of reach while the channel "
         "is called once per frame through NumPy; the per-row cost (µs per row) is what "
         "vectorisation buys as N grows. Costs grow with the number of (frame, receiver) rows: "
         "all-in-range lines grow ~N² per simulated second, the 20 m-spaced road ~N. ns-3 for "
