@@ -160,8 +160,8 @@ class TraceWorld:
         self._current = None
         self._positions = None
 
-    def _locate(self, time_s: float) -> tuple[int, int, float, int]:
-        """Records ``i ≤ j`` around ``time_s``, the weight of ``j``, and the record labels hold."""
+    def _interpolate(self, time_s: float) -> tuple[VehicleStates, FloatArray]:
+        """States at ``time_s`` and the positions (N, 2) they hold."""
         times = self._times
         last = len(times) - 1
         if time_s > times[-1] + _SNAP_S and not self._warned:
@@ -177,11 +177,6 @@ class TraceWorld:
         w = 0.0 if j == i else (t - times[i]) / (times[j] - times[i])
         # a clock that sums steps lands a few ulps off the record times: snap within 1 ns
         hold = j if times[j] - t <= _SNAP_S else i
-        return i, j, w, hold
-
-    def _interpolate(self, time_s: float) -> tuple[VehicleStates, FloatArray]:
-        """States at ``time_s`` and the positions (N, 2) they hold."""
-        i, j, w, hold = self._locate(time_s)
         table = self._table
         row = table[i] + w * (table[j] - table[i])
         heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
