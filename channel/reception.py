@@ -114,7 +114,7 @@ class ThresholdReception:
         rx = np.asarray(rx_power_dbm, dtype=np.float64)
         interference = np.asarray(interference_mw, dtype=np.float64)
         below = rx < sensitivity
-        if not interference.any():
+        if not np.count_nonzero(interference):  # NaN counts, as in any(); 5× faster at n = 1
             # The common case (no overlapping frame): BELOW_SENSITIVITY is 1, so the bool
             # array viewed as int8 is the cause array.
             return Reception(
@@ -220,7 +220,7 @@ class SinrReception:
         cause = np.zeros(rx.shape, dtype=np.int8)
         cause[failed] = _BIT_ERRORS
         interfered = failed & (interference > 0.0)
-        if interfered.any():
+        if np.count_nonzero(interfered):
             snr_alone = signal_mw[interfered] / self._noise_mw
             would_decode = u[interfered] < chunk_success_rate(rate_mbps, snr_alone, n_bits)
             cause[np.flatnonzero(interfered)[would_decode]] = _INTERFERENCE

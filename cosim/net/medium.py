@@ -338,7 +338,7 @@ class Medium:
 
             now_busy = tx_there | (locked >= 0) | (power >= self._ed_mw)
             busy[cand] = now_busy
-            touched = bool(status.any())
+            touched = bool(np.count_nonzero(status))
             turned_busy = (
                 cand[now_busy & ~was_busy & contending[cand]] if self._n_contending else _NONE
             )
@@ -455,7 +455,7 @@ class Medium:
                     frame, out, nan, below, links.all_distance_m[out], out_dbm, nan
                 )
 
-        if self.on_deliver is not None and decoded.any():
+        if self.on_deliver is not None and np.count_nonzero(decoded):
             self._schedule_deliveries(frame, cand[decoded], links.delay_s[decoded])
 
         listener = self._listeners[s]
