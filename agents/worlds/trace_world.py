@@ -6,7 +6,6 @@ import bisect
 import logging
 from dataclasses import dataclass
 from pathlib import Path
-from typing import cast
 
 import numpy as np
 
@@ -149,6 +148,7 @@ class TraceWorld:
         self._abnormal = np.array(trace.abnormal, dtype=np.bool_)  # own copy: states share it
         self._abnormal.flags.writeable = False
         self._warned = False
+        self._bracket: tuple[int, int, float, int] | None = None
         self._current: VehicleStates | None = None
         self._positions: FloatArray | None = None
 
@@ -157,11 +157,15 @@ class TraceWorld:
         if not dt_s > 0.0:
             raise VehicleConfigError([("dt_s", f"expected > 0, got {dt_s}")])
         self.time_s += dt_s
+        self._bracket = None
         self._current = None
         self._positions = None
 
-    def _interpolate(self, time_s: float) -> tuple[VehicleStates, FloatArray]:
-        """States at ``time_s`` and the positions (N, 2) they hold."""
+    def _locate(self) -> tuple[int, int, float, int]:
+        """Records ``i ≤ j`` around the clock, the weight of ``j`` and the label's record."""
+        if self._bracket is not None:
+            return self._bracket
+        time_s = self.time_s
         times = self._times
         last = len(times) - 1
         if time_s > times[-1] + _SNAP_S and not self._warned:
@@ -177,32 +181,33 @@ class TraceWorld:
         w = 0.0 if j == i else (t - times[i]) / (times[j] - times[i])
         # a clock that sums steps lands a few ulps off the record times: snap within 1 ns
         hold = j if times[j] - t <= _SNAP_S else i
-        table = self._table
-        row = table[i] + w * (table[j] - table[i])
-        heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
-        arc = np.mod(row[6], self._period) if self._period is not None else row[6]
-        states = VehicleStates(
-            row[0],
-            row[1],
-            heading,
-            row[3],
-            row[4],
-            row[5],
-            arc,
-            self._abnormal[hold],
-        )
-        return states, row[:2].T.copy()
+        self._bracket = (i, j, w, hold)
+        return self._bracket
 
     def positions_m(self) -> FloatArray:
-        """Interpolated positions (N, 2) (m), a fresh array."""
+        """Interpolated positions (N, 2) (m), a fresh array.
+
+        Only x and y are interpolated when the states have not been read this step; the values
+        are the same as the states' (the same element-wise operations).
+        """
         if self._positions is None:
-            self.states()
-        return cast(FloatArray, self._positions).copy()
+            i, j, w, _ = self._locate()
+            table = self._table
+            xy = table[i, :2] + w * (table[j, :2] - table[i, :2])
+            self._positions = xy.T.copy()
+        return self._positions.copy()
 
     def states(self) -> VehicleStates:
         """Interpolated states at ``time_s`` (do not modify); computed once per step."""
         if self._current is None:
-            self._current, self._positions = self._interpolate(self.time_s)
+            i, j, w, hold = self._locate()
+            table = self._table
+            row = table[i] + w * (table[j] - table[i])
+            heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
+            arc = np.mod(row[6], self._period) if self._period is not None else row[6]
+            self._current = VehicleStates(
+                row[0], row[1], heading, row[3], row[4], row[5], arc, self._abnormal[hold]
+            )
         return self._current
 
     def state_of(self, index: int) -> VehicleState:
