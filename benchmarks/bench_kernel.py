@@ -11,6 +11,12 @@ in two ways, with the scenario's radio and channel (18 Mbps, Friis, Rician K = 3
 - **kernel, replayed motion**: :class:`cosim.kernel.Simulation` with the replayed world and
   awareness off, so sensing, the sample recorder and the frame log come on top.
 
+- **floor**: what any SimPy network with these channel stages must do per frame and nothing
+  more: the same events (beacon, access after AIFS, end of airtime, delivery, motion tick), the
+  replayed positions, the sender's distances, one ``path_loss.gain_db``, its fading row and one
+  ``reception.decide``; no MAC state, carrier sense, overlap book-keeping or log. What the
+  network-alone run spends above it is the MAC and the medium.
+
 Side by side, in the same process: a bare SimPy loop doing the same number of events (one
 process yielding timeouts), which is the floor any SimPy model pays per event.
 """
@@ -27,8 +33,11 @@ from decide_cost import decide_call_s
 
 from agents.worlds import TraceWorld, build_world, record_trace
 from cosim.kernel import Simulation
+from cosim.net.edca import access_category
 from cosim.net.frames import Frame, FrameLog
+from cosim.net.links import FadingDraws
 from cosim.net.medium import Medium
+from cosim.net.phy import SPEED_OF_LIGHT_MPS, airtime_s
 from cosim.net.station import Station
 from cosim.scenario import Scenario, load_scenario
 from cosim.seeds import Purpose, Role, Streams
@@ -115,6 +124,69 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
     return wall, events_processed(env), scenario.scenario.duration_s
 
 
+def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, float]:
+    """(wall s, events, simulated s) of the events and channel calls alone, per frame."""
+    start = time.perf_counter()
+    env = simpy.Environment()
+    radio = scenario.radio
+    n = len(trace_world.names)
+    streams = Streams(scenario.scenario.seed, Role.RUN)
+    path_loss, fading, reception = scenario.channel.models()
+    fading_rows = FadingDraws(fading, streams.generators(Purpose.LINK_FADING, n), n)
+    decision_rngs = streams.generators(Purpose.RX_DECISION, n)
+    others = [np.array([j for j in range(n) if j != i]) for i in range(n)]
+    no_interference = np.zeros(n - 1)
+    rate_mbps, frame_bytes = radio.data_rate_mbps, scenario.traffic.frame_bytes
+    airtime = airtime_s(frame_bytes, rate_mbps)
+    aifs_s = access_category(radio.access_category).aifs_s
+    period_s = 1.0 / scenario.traffic.sample_rate_hz
+    delivered = [0]
+
+    def deliver(event: simpy.Event) -> None:
+        delivered[0] += 1
+
+    def end(event: simpy.Event) -> None:
+        sender, rx_dbm, delay_s = event.value
+        outcome = reception.decide(
+            rx_dbm, no_interference, rate_mbps, frame_bytes, decision_rngs[sender]
+        )
+        if outcome.decoded.any():
+            env.timeout(float(delay_s[0]), value=sender).callbacks.append(deliver)
+
+    def access(event: simpy.Event) -> None:
+        sender = event.value
+        pos = trace_world.positions_m()
+        delta = pos - pos[sender]
+        dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        mean_dbm = path_loss.gain_db(np.maximum(dist, 1.0), radio.frequency_hz)
+        _, fade_db = fading_rows.next_row(sender)
+        cand = others[sender]
+        rx_dbm = (mean_dbm + radio.tx_power_dbm + fade_db)[cand]
+        timeout = env.timeout(airtime, value=(sender, rx_dbm, dist[cand] / SPEED_OF_LIGHT_MPS))
+        timeout.callbacks.append(end)
+
+    def beacon(sender: int, phase_s: float) -> simpy.events.ProcessGenerator:
+        yield env.timeout(phase_s)
+        while True:
+            env.timeout(aifs_s, value=sender).callbacks.append(access)
+            yield env.timeout(period_s)
+
+    def motion(dt_s: float) -> simpy.events.ProcessGenerator:
+        while True:
+            yield env.timeout(dt_s)
+            trace_world.step(dt_s)
+
+    for i in range(n):
+        phase = float(streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0.0, period_s))
+        env.process(beacon(i, phase))
+    env.process(motion(scenario.mobility.motion_step_s))
+    env.run(until=scenario.scenario.duration_s)
+    wall = time.perf_counter() - start
+    if delivered[0] == 0:
+        raise RuntimeError("no frame was delivered: the floor run is not measuring the channel")
+    return wall, events_processed(env), scenario.scenario.duration_s
+
+
 def bare_loop_s(n_events: int) -> float:
     """Wall time of a bare SimPy process yielding ``n_events`` timeouts."""
     env = simpy.Environment()
@@ -141,19 +213,22 @@ def main() -> None:
     lap_m = world.track.length_m  # type: ignore[attr-defined]
     trace = record_trace(world, 0.02, int(scenario.scenario.duration_s / 0.02) + 50, record_every=5)
     rows = []
-    budget_us = network_us = 0.0  # per frame: what a ratio of 3 allows, what the network spends
+    frames = scenario.scenario.duration_s * scenario.traffic.sample_rate_hz * len(trace.names)
+    per_frame_us: dict[str, float] = {}
+    budget_us = 0.0  # per frame: what a ratio of 3 allows the network-alone run
     for label, run in (
         ("network alone", lambda: network_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
         ("kernel, replayed motion", lambda: replay_run(TraceWorld(trace, arc_period_m=lap_m))),
+        ("floor", lambda: floor_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
     ):
         results = [run() for _ in range(args.repeat)]
         wall, events, sim_s = min(results)
         bare = min(bare_loop_s(events) for _ in range(args.repeat))
         per_event = wall / events * 1e6
         bare_per_event = bare / events * 1e6
+        per_frame_us[label] = wall / frames * 1e6
         if label == "network alone":
-            frames = sim_s * scenario.traffic.sample_rate_hz * len(trace.names)
-            budget_us, network_us = 3 * bare / frames * 1e6, wall / frames * 1e6
+            budget_us = 3 * bare / frames * 1e6
         rows.append(
             f"| {label} | {sim_s:g} | {wall:.3f} | {sim_s / wall:,.0f} | {events} | "
             f"{per_event:.2f} | {bare_per_event:.2f} | {per_event / bare_per_event:.1f} |"
@@ -169,17 +244,23 @@ def main() -> None:
         "medium on the replayed positions, beacons at 10 Hz, decoded frames to a consumer; the",
         "target (≥ 2000× real time, per-event cost ≤ 3× bare SimPy) is about this row. *Kernel*:",
         "the whole `Simulation` with the replayed world, awareness off (sensing and the sample",
-        f"recorder on top). Wall time includes building the run; best of {args.repeat}; the bare",
-        "SimPy loop (same number of events) is measured in the same process.",
+        "recorder on top). *Floor*: the same events, positions and channel calls per frame and",
+        "nothing else (no MAC state, carrier sense, overlap book-keeping or log): the least any",
+        "SimPy network with these channel stages does. Wall time includes building the run; best",
+        f"of {args.repeat}; the bare SimPy loop (same number of events) is measured in the same",
+        "process.",
         "",
         "| run | simulated (s) | wall (s) | × real time | events | µs per event "
         "| bare SimPy µs per event | ratio |",
         "|---|---|---|---|---|---|---|---|",
         *rows,
         "",
-        f"Per frame, a ratio of 3 would allow {budget_us:.1f} µs for everything the",
-        f"network does (the network-alone run spends {network_us:.1f} µs); one call of",
-        f"`reception.decide` for the frame's single receiver costs {decide_us:.1f} µs by itself",
+        f"Per frame ({frames:.0f} frames): a ratio of 3 would allow {budget_us:.1f} µs for",
+        "everything the network does, and 2000× real time "
+        f"{1e6 / (2000 * scenario.traffic.sample_rate_hz * len(trace.names)):.1f} µs. "
+        f"The network-alone run spends {per_frame_us['network alone']:.1f} µs,",
+        f"the floor {per_frame_us['floor']:.1f} µs, of which one call of `reception.decide` for "
+        f"the frame's single receiver is {decide_us:.1f} µs",
         "(threshold model, no overlap, measured in this process).",
     ]
     text = "\n".join(lines) + "\n"

@@ -79,8 +79,8 @@ def beaconing_run(
     """Every station beacons at 10 Hz from a random phase; returns timings and counts.
 
     With ``speed_mps > 0`` all vehicles move along x at that speed, positions updated every
-    ``tick_s`` by a SimPy process (a stand-in for the kernel's motion tick), so the first frame
-    after every tick recomputes the links (all senders' at once, see ``cosim.net.links``).
+    ``tick_s`` by a SimPy process (a stand-in for the kernel's motion tick), so each sender's
+    first frame after a tick recomputes that sender's links (see ``cosim.net.links``).
     """
     n = positions_m.shape[0]
     env = simpy.Environment()
@@ -228,7 +228,7 @@ def main() -> None:
         "≈ 550 m. `line` = all on a 100 m line (every frame reaches every station, the worst "
         "case); `road` = 20 m spacing (N·20 m of road, ≤ ≈ 55 candidate receivers per frame); "
         "`road, moving` = the same at 30 m/s with positions updated by a 10 Hz motion tick, so "
-        "every tick's first frame recomputes all senders' distances and path gains at once "
+        "each sender's first frame after a tick recomputes its distances and path gains "
         "(parked layouts reuse them). `rows` = (frame, receiver) records."
     )
     emit()
