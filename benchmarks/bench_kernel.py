@@ -26,10 +26,12 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import simpy
 from decide_cost import decide_call_s
+from numpy.typing import NDArray
 
 from agents.worlds import TraceWorld, build_world, record_trace
 from cosim.kernel import Simulation
@@ -44,12 +46,13 @@ from cosim.seeds import Purpose, Role, Streams
 from cosim.worlds import world_config
 
 ROOT = Path(__file__).resolve().parents[1]
+FloatArray = NDArray[np.float64]
 OVERRIDES = ["awareness.enabled=false", "mobility.motion_step_s=0.1"]
 
 
 def events_processed(env: simpy.Environment) -> int:
     """Events scheduled so far (SimPy numbers every scheduled event)."""
-    return next(env._eid)  # type: ignore[attr-defined]  # benchmark-only peek
+    return next(env._eid)  # benchmark-only peek at SimPy's event counter
 
 
 def replay_run(trace_world: TraceWorld) -> tuple[float, int, float]:
@@ -146,7 +149,7 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
         delivered[0] += 1
 
     def end(event: simpy.Event) -> None:
-        sender, rx_dbm, delay_s = event.value
+        sender, rx_dbm, delay_s = cast(tuple[int, FloatArray, FloatArray], event.value)
         outcome = reception.decide(
             rx_dbm, no_interference, rate_mbps, frame_bytes, decision_rngs[sender]
         )
@@ -154,7 +157,7 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
             env.timeout(float(delay_s[0]), value=sender).callbacks.append(deliver)
 
     def access(event: simpy.Event) -> None:
-        sender = event.value
+        sender = cast(int, event.value)
         pos = trace_world.positions_m()
         delta = pos - pos[sender]
         dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
@@ -185,6 +188,67 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
     if delivered[0] == 0:
         raise RuntimeError("no frame was delivered: the floor run is not measuring the channel")
     return wall, events_processed(env), scenario.scenario.duration_s
+
+
+class _IdleMedium:
+    """Just enough of a medium for one station: always idle, frames vanish on start."""
+
+    n_stations = 1
+
+    def __init__(self, env: simpy.Environment) -> None:
+        self.env = env
+        self._next_id = 0
+
+    def attach(self, station: object) -> None:
+        pass
+
+    def airtime_s(self, size_bytes: int, rate_mbps: float) -> float:
+        return airtime_s(size_bytes, rate_mbps)
+
+    def new_frame(self, sender: int, size_bytes: int, rate_mbps: float, payload: object) -> Frame:
+        self._next_id += 1
+        return Frame(self._next_id, sender, size_bytes, rate_mbps, payload, self.env.now)
+
+    def record_drop(self, frame: Frame) -> None:
+        pass
+
+    def set_contending(self, index: int, contending: bool) -> None:
+        pass
+
+    def is_busy(self, index: int) -> bool:
+        return False
+
+    def start_transmission(self, frame: Frame) -> None:
+        pass
+
+
+def mac_frame_s(scenario: Scenario, repeats: int = 7, frames: int = 20_000) -> float:
+    """Best mean time (s) of one frame through a station's MAC on an idle medium, no events run.
+
+    ``send`` (which creates the access timer), the timer's callback and ``on_tx_end``.
+    """
+    env = simpy.Environment()
+    radio = scenario.radio
+    station = Station(
+        env,
+        _IdleMedium(env),  # type: ignore[arg-type]  # duck-typed stand-in, benchmark only
+        0,
+        radio.access_category,
+        radio.data_rate_mbps,
+        rng=np.random.default_rng(0),
+    )
+    timer = env.event()
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(frames):
+            station.send(scenario.traffic.frame_bytes, None)
+            timer._value = station._generation  # the value a live access timer would carry
+            station._on_timer(timer)
+            station.on_tx_end(env.now)
+        best = min(best, (time.perf_counter() - start) / frames)
+        env._queue.clear()  # drop the timers that were never run
+    return best
 
 
 def bare_loop_s(n_events: int) -> float:
@@ -236,6 +300,7 @@ def main() -> None:
     reception = scenario.channel.models()[2]
     rate_mbps, frame_bytes = scenario.radio.data_rate_mbps, scenario.traffic.frame_bytes
     decide_us = decide_call_s(reception, rate_mbps, frame_bytes) * 1e6
+    mac_us = mac_frame_s(scenario) * 1e6
     lines = [
         "## Network part alone, emergency stop replayed (`benchmarks/bench_kernel.py`)",
         "",
@@ -261,7 +326,9 @@ def main() -> None:
         f"The network-alone run spends {per_frame_us['network alone']:.1f} µs,",
         f"the floor {per_frame_us['floor']:.1f} µs, of which one call of `reception.decide` for "
         f"the frame's single receiver is {decide_us:.1f} µs",
-        "(threshold model, no overlap, measured in this process).",
+        "(threshold model, no overlap, measured in this process). One frame through a",
+        f"station's MAC on an idle medium (send, access timer, tx end) costs {mac_us:.1f} µs, the",
+        "access timer's creation included (the floor creates it too).",
     ]
     text = "\n".join(lines) + "\n"
     print(text)
