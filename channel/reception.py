@@ -114,7 +114,7 @@ class ThresholdReception:
         rx = np.asarray(rx_power_dbm, dtype=np.float64)
         interference = np.asarray(interference_mw, dtype=np.float64)
         below = rx < sensitivity
-        if not np.count_nonzero(interference):  # NaN counts, as in any(); 5× faster at n = 1
+        if not np.count_nonzero(interference):  # NaN counts, as in any(); cheaper on small n
             # The common case (no overlapping frame): BELOW_SENSITIVITY is 1, so the bool
             # array viewed as int8 is the cause array.
             return Reception(

@@ -162,7 +162,17 @@ class TraceWorld:
         self._positions = None
 
     def _locate(self) -> tuple[int, int, float, int]:
-        """Records ``i ≤ j`` around the clock, the weight of ``j`` and the label's record."""
+        """Where the clock falls in the trace, found once per step.
+
+        Returns
+        -------
+        i, j : int
+            Records bracketing the clock (``i ≤ j``; equal at and past either end).
+        w : float
+            Weight of record ``j`` in the linear interpolation, in [0, 1].
+        hold : int
+            Record whose abnormal label holds (``j`` when the clock is within 1 ns of it).
+        """
         if self._bracket is not None:
             return self._bracket
         time_s = self.time_s
@@ -187,8 +197,8 @@ class TraceWorld:
     def positions_m(self) -> FloatArray:
         """Interpolated positions (N, 2) (m), a fresh array.
 
-        Only x and y are interpolated when the states have not been read this step; the values
-        are the same as the states' (the same element-wise operations).
+        When the states have not been read this step only x and y are interpolated, with the same
+        element-wise operations as the states' row, so the values are the same either way.
         """
         if self._positions is None:
             i, j, w, _ = self._locate()
@@ -203,6 +213,8 @@ class TraceWorld:
             i, j, w, hold = self._locate()
             table = self._table
             row = table[i] + w * (table[j] - table[i])
+            if self._positions is None:
+                self._positions = row[:2].T.copy()
             heading = row[2] - 2 * np.pi * np.ceil((row[2] - np.pi) / (2 * np.pi))
             arc = np.mod(row[6], self._period) if self._period is not None else row[6]
             self._current = VehicleStates(

@@ -106,8 +106,8 @@ def test_trace_world_positions_equal_states_whatever_is_read_first(
             world.step(0.07)
         pos = positions_first.positions_m()  # only x, y interpolated
         s = states_first.states()
-        np.testing.assert_array_equal(pos, np.c_[s.x_m, s.y_m])  # bit for bit
-        np.testing.assert_array_equal(states_first.positions_m(), pos)
+        assert pos.tobytes() == np.c_[s.x_m, s.y_m].tobytes()  # bit for bit
+        assert states_first.positions_m().tobytes() == pos.tobytes()
         pos[:] = np.nan  # a fresh array: changing it leaves the world alone
         assert np.isfinite(positions_first.positions_m()).all()
         if k % 2:
