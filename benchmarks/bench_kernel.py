@@ -3,22 +3,23 @@
     python benchmarks/bench_kernel.py [--repeat 5] [--markdown docs/perf/kernel.md]
 
 The emergency-stop world is recorded once at 10 Hz and replayed (TraceWorld, stepped at 10 Hz)
-in two ways, with the scenario's radio and channel (18 Mbps, Friis, Rician K = 3, threshold):
+in three runs, with the scenario's radio and channel (18 Mbps, Friis, Rician K = 3, threshold):
 
 - **network alone**: the replayed positions drive the 802.11p stations and the medium directly;
   each vehicle beacons a 74 B frame at 10 Hz from a random phase, every decoded frame goes to a
   consumer at its arrival time; no sensing. This is the network part the target is about.
 - **kernel, replayed motion**: :class:`cosim.kernel.Simulation` with the replayed world and
   awareness off, so sensing, the sample recorder and the frame log come on top.
-
-- **floor**: what any SimPy network with these channel stages must do per frame and nothing
-  more: the same events (beacon, access after AIFS, end of airtime, delivery, motion tick), the
-  replayed positions, the sender's distances, one ``path_loss.gain_db``, its fading row and one
-  ``reception.decide``; no MAC state, carrier sense, overlap book-keeping or log. What the
-  network-alone run spends above it is the MAC and the medium.
+- **events and channel calls only**: the same events per frame (beacon, access after AIFS, end
+  of airtime, delivery, motion tick), the replayed positions, the sender's distances, one
+  ``path_loss.gain_db``, its fading row and one ``reception.decide``, as this design does them
+  (each frame's links computed when it starts); no MAC state, carrier sense, overlap
+  book-keeping or log. What the network-alone run spends above it is the MAC and the medium.
 
 Side by side, in the same process: a bare SimPy loop doing the same number of events (one
-process yielding timeouts), which is the floor any SimPy model pays per event.
+process yielding timeouts), the least any SimPy model pays per event; and the cost of single
+calls: one ``reception.decide``, one ``path_loss.gain_db`` on the sender's distances, one
+frame through a station's MAC on an always-idle medium, and one timer like the MAC's.
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from cosim.worlds import world_config
 
 ROOT = Path(__file__).resolve().parents[1]
 FloatArray = NDArray[np.float64]
+FLOOR = "events and channel calls only"
 OVERRIDES = ["awareness.enabled=false", "mobility.motion_step_s=0.1"]
 
 
@@ -63,6 +65,38 @@ def replay_run(trace_world: TraceWorld) -> tuple[float, int, float]:
     sim.run()
     wall = time.perf_counter() - start
     return wall, events_processed(sim.env), scenario.scenario.duration_s
+
+
+def beacon_phases_s(streams: Streams, n: int, period_s: float) -> list[float]:
+    """Each vehicle's first beacon time (s), uniform in one period, from its own stream."""
+    return [
+        float(streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0.0, period_s)) for i in range(n)
+    ]
+
+
+def run_replayed(
+    env: simpy.Environment,
+    trace_world: TraceWorld,
+    scenario: Scenario,
+    start_s: float,
+    delivered: list[int],
+) -> tuple[float, int, float]:
+    """Add the motion tick, run to the scenario's end; (wall s since ``start_s``, events, sim s).
+
+    Raises if nothing was delivered (the run would not be measuring the network).
+    """
+
+    def motion(dt_s: float) -> simpy.events.ProcessGenerator:
+        while True:
+            yield env.timeout(dt_s)
+            trace_world.step(dt_s)
+
+    env.process(motion(scenario.mobility.motion_step_s))
+    env.run(until=scenario.scenario.duration_s)
+    wall = time.perf_counter() - start_s
+    if delivered[0] == 0:
+        raise RuntimeError("no frame was delivered: the benchmark is not measuring the network")
+    return wall, events_processed(env), scenario.scenario.duration_s
 
 
 def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, float]:
@@ -102,12 +136,7 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
             station.send(frame_bytes, None)
             yield env.timeout(period_s)
 
-    def motion(dt_s: float) -> simpy.events.ProcessGenerator:
-        while True:
-            yield env.timeout(dt_s)
-            trace_world.step(dt_s)
-
-    for i in range(n):
+    for i, phase_s in enumerate(beacon_phases_s(streams, n, period_s)):
         station = Station(
             env,
             medium,
@@ -117,18 +146,17 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
             rng=streams.generator(Purpose.MAC_BACKOFF, i),
             queue_limit=radio.queue_limit,
         )
-        phase = float(streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0.0, period_s))
-        env.process(beacon(station, phase))
-    env.process(motion(scenario.mobility.motion_step_s))
-    env.run(until=scenario.scenario.duration_s)
-    wall = time.perf_counter() - start
-    if delivered[0] == 0:
-        raise RuntimeError("no frame was delivered: the benchmark is not measuring the network")
-    return wall, events_processed(env), scenario.scenario.duration_s
+        env.process(beacon(station, phase_s))
+    return run_replayed(env, trace_world, scenario, start, delivered)
 
 
 def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, float]:
-    """(wall s, events, simulated s) of the events and channel calls alone, per frame."""
+    """(wall s, events, simulated s) of the events and channel calls alone, per frame.
+
+    Written for two vehicles: each frame has one receiver, so at most one delivery event.
+    """
+    if len(trace_world.names) != 2:
+        raise ValueError("the events-and-channel-calls run is written for two vehicles")
     start = time.perf_counter()
     env = simpy.Environment()
     radio = scenario.radio
@@ -153,7 +181,7 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
         outcome = reception.decide(
             rx_dbm, no_interference, rate_mbps, frame_bytes, decision_rngs[sender]
         )
-        if outcome.decoded.any():
+        if np.count_nonzero(outcome.decoded):
             env.timeout(float(delay_s[0]), value=sender).callbacks.append(deliver)
 
     def access(event: simpy.Event) -> None:
@@ -174,20 +202,9 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
             env.timeout(aifs_s, value=sender).callbacks.append(access)
             yield env.timeout(period_s)
 
-    def motion(dt_s: float) -> simpy.events.ProcessGenerator:
-        while True:
-            yield env.timeout(dt_s)
-            trace_world.step(dt_s)
-
-    for i in range(n):
-        phase = float(streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0.0, period_s))
-        env.process(beacon(i, phase))
-    env.process(motion(scenario.mobility.motion_step_s))
-    env.run(until=scenario.scenario.duration_s)
-    wall = time.perf_counter() - start
-    if delivered[0] == 0:
-        raise RuntimeError("no frame was delivered: the floor run is not measuring the channel")
-    return wall, events_processed(env), scenario.scenario.duration_s
+    for i, phase_s in enumerate(beacon_phases_s(streams, n, period_s)):
+        env.process(beacon(i, phase_s))
+    return run_replayed(env, trace_world, scenario, start, delivered)
 
 
 class _IdleMedium:
@@ -225,7 +242,8 @@ class _IdleMedium:
 def mac_frame_s(scenario: Scenario, repeats: int = 7, frames: int = 20_000) -> float:
     """Best mean time (s) of one frame through a station's MAC on an idle medium, no events run.
 
-    ``send`` (which creates the access timer), the timer's callback and ``on_tx_end``.
+    Per frame: ``send`` (which creates the access timer), the timer's callback and
+    ``on_tx_end``. Raises if any frame took another path (dropped, or never transmitted).
     """
     env = simpy.Environment()
     radio = scenario.radio
@@ -248,6 +266,42 @@ def mac_frame_s(scenario: Scenario, repeats: int = 7, frames: int = 20_000) -> f
             station.on_tx_end(env.now)
         best = min(best, (time.perf_counter() - start) / frames)
         env._queue.clear()  # drop the timers that were never run
+    counters = station.counters
+    if counters.transmitted != repeats * frames or counters.dropped:
+        raise RuntimeError(
+            f"MAC timing took another path: {counters.transmitted} of {repeats * frames} frames "
+            f"transmitted, {counters.dropped} dropped"
+        )
+    return best
+
+
+def timer_s(repeats: int = 7, timers: int = 20_000) -> float:
+    """Best mean time (s) of creating one timeout with one callback, as the MAC's access timer."""
+    env = simpy.Environment()
+
+    def callback(event: simpy.Event) -> None:
+        pass
+
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(timers):
+            env.timeout(1e-4, value=0).callbacks.append(callback)
+        best = min(best, (time.perf_counter() - start) / timers)
+        env._queue.clear()  # never run
+    return best
+
+
+def gain_db_call_s(scenario: Scenario, repeats: int = 7, calls: int = 20_000) -> float:
+    """Best mean time (s) of one ``path_loss.gain_db`` on a sender's two distances."""
+    path_loss = scenario.channel.models()[0]
+    distance_m = np.array([1.0, 12.5])
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            path_loss.gain_db(distance_m, scenario.radio.frequency_hz)
+        best = min(best, (time.perf_counter() - start) / calls)
     return best
 
 
@@ -279,11 +333,12 @@ def main() -> None:
     rows = []
     frames = scenario.scenario.duration_s * scenario.traffic.sample_rate_hz * len(trace.names)
     per_frame_us: dict[str, float] = {}
-    budget_us = 0.0  # per frame: what a ratio of 3 allows the network-alone run
+    bare_frame_us: dict[str, float] = {}
+    event_counts: dict[str, int] = {}
     for label, run in (
         ("network alone", lambda: network_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
         ("kernel, replayed motion", lambda: replay_run(TraceWorld(trace, arc_period_m=lap_m))),
-        ("floor", lambda: floor_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
+        (FLOOR, lambda: floor_run(TraceWorld(trace, arc_period_m=lap_m), scenario)),
     ):
         results = [run() for _ in range(args.repeat)]
         wall, events, sim_s = min(results)
@@ -291,16 +346,25 @@ def main() -> None:
         per_event = wall / events * 1e6
         bare_per_event = bare / events * 1e6
         per_frame_us[label] = wall / frames * 1e6
-        if label == "network alone":
-            budget_us = 3 * bare / frames * 1e6
+        bare_frame_us[label] = bare / frames * 1e6
+        event_counts[label] = events
         rows.append(
             f"| {label} | {sim_s:g} | {wall:.3f} | {sim_s / wall:,.0f} | {events} | "
             f"{per_event:.2f} | {bare_per_event:.2f} | {per_event / bare_per_event:.1f} |"
         )
+    if event_counts[FLOOR] != event_counts["network alone"]:
+        raise RuntimeError(
+            f"the {FLOOR} run made {event_counts[FLOOR]} events, the network alone "
+            f"{event_counts['network alone']}: they no longer compare frame for frame"
+        )
     reception = scenario.channel.models()[2]
     rate_mbps, frame_bytes = scenario.radio.data_rate_mbps, scenario.traffic.frame_bytes
     decide_us = decide_call_s(reception, rate_mbps, frame_bytes) * 1e6
+    gain_us = gain_db_call_s(scenario) * 1e6
     mac_us = mac_frame_s(scenario) * 1e6
+    timer_us = timer_s() * 1e6
+    bare_us = bare_frame_us["network alone"]
+    real_time_us = 1e6 / (2000 * scenario.traffic.sample_rate_hz * len(trace.names))
     lines = [
         "## Network part alone, emergency stop replayed (`benchmarks/bench_kernel.py`)",
         "",
@@ -309,26 +373,27 @@ def main() -> None:
         "medium on the replayed positions, beacons at 10 Hz, decoded frames to a consumer; the",
         "target (≥ 2000× real time, per-event cost ≤ 3× bare SimPy) is about this row. *Kernel*:",
         "the whole `Simulation` with the replayed world, awareness off (sensing and the sample",
-        "recorder on top). *Floor*: the same events, positions and channel calls per frame and",
-        "nothing else (no MAC state, carrier sense, overlap book-keeping or log): the least any",
-        "SimPy network with these channel stages does. Wall time includes building the run; best",
-        f"of {args.repeat}; the bare SimPy loop (same number of events) is measured in the same",
-        "process.",
+        f"recorder on top). *{FLOOR.capitalize()}*: the same events, positions and channel calls",
+        "per frame as this design makes them (each frame's links computed when it starts) and",
+        "nothing else: no MAC state, carrier sense, overlap book-keeping or log. Wall time",
+        f"includes building the run; best of {args.repeat}; the bare SimPy loop (same number of",
+        "events) is measured in the same process.",
         "",
         "| run | simulated (s) | wall (s) | × real time | events | µs per event "
         "| bare SimPy µs per event | ratio |",
         "|---|---|---|---|---|---|---|---|",
         *rows,
         "",
-        f"Per frame ({frames:.0f} frames): a ratio of 3 would allow {budget_us:.1f} µs for",
-        "everything the network does, and 2000× real time "
-        f"{1e6 / (2000 * scenario.traffic.sample_rate_hz * len(trace.names)):.1f} µs. "
-        f"The network-alone run spends {per_frame_us['network alone']:.1f} µs,",
-        f"the floor {per_frame_us['floor']:.1f} µs, of which one call of `reception.decide` for "
-        f"the frame's single receiver is {decide_us:.1f} µs",
-        "(threshold model, no overlap, measured in this process). One frame through a",
-        f"station's MAC on an idle medium (send, access timer, tx end) costs {mac_us:.1f} µs, the",
-        "access timer's creation included (the floor creates it too).",
+        f"Per frame ({frames:.0f} frames): the bare SimPy loop spends {bare_us:.1f} µs, so a ratio",
+        f"of 3 allows {3 * bare_us:.1f} µs for everything the network does; 2000× real time",
+        f"allows {real_time_us:.1f} µs. The network-alone run spends "
+        f"{per_frame_us['network alone']:.1f} µs, the {FLOOR} run",
+        f"{per_frame_us[FLOOR]:.1f} µs. Single calls, measured in this process: one",
+        f"`reception.decide` for the frame's single receiver {decide_us:.1f} µs (threshold model,",
+        f"no overlap); one `path_loss.gain_db` on the sender's two distances {gain_us:.1f} µs;",
+        "one frame through a station's MAC on an always-idle medium (send, access timer, tx end)",
+        f"{mac_us:.1f} µs, of which creating the access timer (which the {FLOOR} run also",
+        f"does) is {timer_us:.1f} µs.",
     ]
     text = "\n".join(lines) + "\n"
     print(text)
