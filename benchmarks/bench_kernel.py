@@ -31,7 +31,7 @@ from typing import cast
 
 import numpy as np
 import simpy
-from decide_cost import decide_call_s
+from call_cost import best_mean_call_s, decide_call_s
 from numpy.typing import NDArray
 
 from agents.worlds import TraceWorld, build_world, record_trace
@@ -256,16 +256,16 @@ def mac_frame_s(scenario: Scenario, repeats: int = 7, frames: int = 20_000) -> f
         rng=np.random.default_rng(0),
     )
     timer = env.event()
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(frames):
-            station.send(scenario.traffic.frame_bytes, None)
-            timer._value = station._generation  # the value a live access timer would carry
-            station._on_timer(timer)
-            station.on_tx_end(env.now)
-        best = min(best, (time.perf_counter() - start) / frames)
-        env._queue.clear()  # drop the timers that were never run
+    frame_bytes = scenario.traffic.frame_bytes
+
+    def one_frame() -> None:
+        station.send(frame_bytes, None)
+        timer._value = station._generation  # the value a live access timer would carry
+        station._on_timer(timer)
+        station.on_tx_end(env.now)
+
+    # the timers are never run: drop them after each repeat
+    best = best_mean_call_s(one_frame, repeats, frames, after_repeat=env._queue.clear)
     counters = station.counters
     if counters.transmitted != repeats * frames or counters.dropped:
         raise RuntimeError(
@@ -275,34 +275,25 @@ def mac_frame_s(scenario: Scenario, repeats: int = 7, frames: int = 20_000) -> f
     return best
 
 
-def timer_s(repeats: int = 7, timers: int = 20_000) -> float:
+def timer_s() -> float:
     """Best mean time (s) of creating one timeout with one callback, as the MAC's access timer."""
     env = simpy.Environment()
 
     def callback(event: simpy.Event) -> None:
         pass
 
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(timers):
-            env.timeout(1e-4, value=0).callbacks.append(callback)
-        best = min(best, (time.perf_counter() - start) / timers)
-        env._queue.clear()  # never run
-    return best
+    def one_timer() -> None:
+        env.timeout(1e-4, value=0).callbacks.append(callback)
+
+    return best_mean_call_s(one_timer, after_repeat=env._queue.clear)  # never run
 
 
-def gain_db_call_s(scenario: Scenario, repeats: int = 7, calls: int = 20_000) -> float:
+def gain_db_call_s(scenario: Scenario) -> float:
     """Best mean time (s) of one ``path_loss.gain_db`` on a sender's two distances."""
     path_loss = scenario.channel.models()[0]
     distance_m = np.array([1.0, 12.5])
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            path_loss.gain_db(distance_m, scenario.radio.frequency_hz)
-        best = min(best, (time.perf_counter() - start) / calls)
-    return best
+    freq_hz = scenario.radio.frequency_hz
+    return best_mean_call_s(lambda: path_loss.gain_db(distance_m, freq_hz))
 
 
 def bare_loop_s(n_events: int) -> float:

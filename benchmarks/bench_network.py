@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import simpy
-from decide_cost import decide_call_s
+from call_cost import decide_call_s
 from simpy.core import EventPriority
 from simpy.events import NORMAL
 
