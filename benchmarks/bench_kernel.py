@@ -31,7 +31,7 @@ from typing import cast
 
 import numpy as np
 import simpy
-from call_cost import best_mean_call_s, decide_call_s
+from call_cost import bare_loop_s, best_mean_call_s, decide_call_s
 from numpy.typing import NDArray
 
 from agents.worlds import TraceWorld, build_world, record_trace
@@ -294,20 +294,6 @@ def gain_db_call_s(scenario: Scenario) -> float:
     distance_m = np.array([1.0, 12.5])
     freq_hz = scenario.radio.frequency_hz
     return best_mean_call_s(lambda: path_loss.gain_db(distance_m, freq_hz))
-
-
-def bare_loop_s(n_events: int) -> float:
-    """Wall time of a bare SimPy process yielding ``n_events`` timeouts."""
-    env = simpy.Environment()
-
-    def loop() -> simpy.events.ProcessGenerator:
-        for _ in range(n_events):
-            yield env.timeout(1e-3)
-
-    env.process(loop())
-    start = time.perf_counter()
-    env.run()
-    return time.perf_counter() - start
 
 
 def main() -> None:

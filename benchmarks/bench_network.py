@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import simpy
-from call_cost import decide_call_s
+from call_cost import bare_loop_s, decide_call_s
 from simpy.core import EventPriority
 from simpy.events import NORMAL
 
@@ -136,20 +136,6 @@ def beaconing_run(
     return Result(sim_s, wall, cpu, frames, log.n_receptions, counter[0])
 
 
-def bare_loop_s(n_events: int) -> float:
-    """CPU time (s) of a bare SimPy process yielding ``n_events`` timeouts."""
-    env = simpy.Environment()
-
-    def loop() -> simpy.events.ProcessGenerator:
-        for _ in range(n_events):
-            yield env.timeout(1e-4)
-
-    env.process(loop())
-    c0 = time.process_time()
-    env.run()
-    return time.process_time() - c0
-
-
 def best(repeat: int, fn: Callable[[], Result]) -> Result:
     """The run with the least CPU time."""
     runs = [fn() for _ in range(repeat)]
@@ -205,7 +191,7 @@ def main() -> None:
             counted = beaconing_run(
                 two, sim, reception=reception, deliver=deliver, count_events=True
             )
-            bare = min(bare_loop_s(counted.events) for _ in range(args.repeat))
+            bare = min(bare_loop_s(counted.events, time.process_time) for _ in range(args.repeat))
             per_event = r.cpu_s / counted.events * 1e6
             bare_per_event = bare / counted.events * 1e6
             emit(

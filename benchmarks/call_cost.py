@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+import simpy
 
 from channel.protocols import ReceptionModel
 
@@ -29,6 +30,23 @@ def best_mean_call_s(
         if after_repeat is not None:
             after_repeat()
     return best
+
+
+def bare_loop_s(n_events: int, clock: Callable[[], float] = time.perf_counter) -> float:
+    """Time (s, by ``clock``) of a bare SimPy process yielding ``n_events`` timeouts.
+
+    The least any SimPy model pays per event; the network benchmarks compare against it.
+    """
+    env = simpy.Environment()
+
+    def loop() -> simpy.events.ProcessGenerator:
+        for _ in range(n_events):
+            yield env.timeout(1e-3)
+
+    env.process(loop())
+    start = clock()
+    env.run()
+    return clock() - start
 
 
 def decide_call_s(reception: ReceptionModel, rate_mbps: float, frame_bytes: int) -> float:
