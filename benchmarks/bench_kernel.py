@@ -8,7 +8,7 @@ in three runs, with the scenario's radio and channel (18 Mbps, Friis, Rician K =
 - **network alone**: the replayed positions drive the 802.11p stations and the medium directly;
   each vehicle beacons a 74 B frame at 10 Hz from a random phase, every decoded frame goes to a
   consumer at its arrival time; no sensing. This is the network part the target is about.
-- **kernel, replayed motion**: :class:`cosim.kernel.Simulation` with the replayed world and
+- **kernel, replayed motion**: :class:`cosim.engine.kernel.Simulation` with the replayed world and
   awareness off, so sensing, the sample recorder and the frame log come on top.
 - **events and channel calls only**: the same events per frame (beacon, access after AIFS, end
   of airtime, delivery, motion tick), the replayed positions, the sender's distances, one
@@ -35,16 +35,16 @@ from call_cost import bare_loop_s, best_mean_call_s, decide_call_s
 from numpy.typing import NDArray
 
 from agents.worlds import TraceWorld, build_world, record_trace
-from cosim.kernel import Simulation
+from cosim.config.mobility_checks import world_config
+from cosim.config.scenario import Scenario, load_scenario
+from cosim.engine.kernel import Simulation
+from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.net.edca import access_category
 from cosim.net.frames import Frame, FrameLog
 from cosim.net.links import FadingDraws
 from cosim.net.medium import Medium
 from cosim.net.phy import SPEED_OF_LIGHT_MPS, airtime_s
 from cosim.net.station import Station
-from cosim.scenario import Scenario, load_scenario
-from cosim.seeds import Purpose, Role, Streams
-from cosim.worlds import world_config
 
 ROOT = Path(__file__).resolve().parents[1]
 FloatArray = NDArray[np.float64]

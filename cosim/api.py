@@ -6,8 +6,8 @@ from pathlib import Path
 
 import channel
 from cosim.awareness.models import ModelSet, cache_key, save_models, train_models
+from cosim.config.scenario import Scenario, load_scenario
 from cosim.run import RunResult, run_scenario
-from cosim.scenario import Scenario, load_scenario
 
 __all__ = [
     "ModelSet",

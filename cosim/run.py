@@ -11,11 +11,12 @@ from typing import Any
 
 from cosim.awareness.bank import AwarenessBank
 from cosim.awareness.models import obtain_models
-from cosim.kernel import Simulation
+from cosim.config.scenario import Scenario
+from cosim.engine.completed import CompletedRun
+from cosim.engine.kernel import Simulation
 from cosim.outputs.atomic import staged_directory
 from cosim.outputs.report import format_report
 from cosim.outputs.results import build_summary, write_run
-from cosim.scenario import Scenario
 
 logger = logging.getLogger(__name__)
 
@@ -44,15 +45,6 @@ class RunResult:
     def report(self) -> str:
         """The table printed at the end of ``cosim run``."""
         return format_report(self.summary, self.wall_s)
-
-
-@dataclass
-class CompletedRun:
-    """A finished simulation and, when awareness is on, its bank of filters."""
-
-    sim: Simulation
-    bank: AwarenessBank | None = None
-    models_origin: str | None = None
 
 
 def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:

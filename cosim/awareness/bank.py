@@ -38,10 +38,10 @@ from agents.evaluation import RocCurve
 from agents.mjpf import MJPF, MJPFConfig, StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
-from cosim.kernel import Simulation
+from cosim.engine.kernel import Simulation
+from cosim.engine.records import Sample
+from cosim.engine.seeds import Purpose
 from cosim.net.frames import Frame
-from cosim.recorders import Sample
-from cosim.seeds import Purpose
 
 ABNORMALITY_PAYLOAD_BYTES = 8
 """θ (2 B, fixed point) + word (2 B) + timestamp (4 B), against 12 B for an observation."""
@@ -186,7 +186,7 @@ class ViewLog:
 
 
 class AwarenessBank:
-    """The N × N filters of a run, wired into its :class:`~cosim.kernel.Simulation`.
+    """The N × N filters of a run, wired into its :class:`~cosim.engine.kernel.Simulation`.
 
     Parameters
     ----------

@@ -28,12 +28,13 @@ from agents.learning import (
     TrainConfig,
 )
 from agents.learning import train as train_dbn
+from cosim.config.awareness_section import OBSERVABLE, AwarenessSection
+from cosim.config.scenario import Scenario, load_scenario
+from cosim.engine.kernel import Simulation
+from cosim.engine.seeds import Purpose, Role, Streams
+from cosim.engine.worlds import vehicle_names
 from cosim.errors import ModelFileError, TrainingError
-from cosim.kernel import Simulation
 from cosim.outputs.atomic import atomic_write_text, staged_directory
-from cosim.scenario import OBSERVABLE, AwarenessSection, Scenario, load_scenario
-from cosim.seeds import Purpose, Role, Streams
-from cosim.worlds import vehicle_names
 
 logger = logging.getLogger(__name__)
 
@@ -50,7 +51,7 @@ class ModelSet:
         Vehicle names the models belong to.
     models : tuple of DBNModel
     columns : tuple of str
-        Observation columns (names from :data:`cosim.scenario.OBSERVABLE`).
+        Observation columns (names from :data:`cosim.config.scenario.OBSERVABLE`).
     origin : str
         ``"trained"``, ``"cache"`` or ``"model_dir"``: where this run got them from.
     """
@@ -159,7 +160,13 @@ def load_models(model_dir: Path, origin: str = "model_dir") -> ModelSet:
 TRAINING_SECTIONS = ("scenario", "traffic", "sensing", "mobility")
 """The parts of a training scenario the training data depend on (not its radio or channel)."""
 
-TRAINING_CODE = ("cosim/kernel.py", "cosim/recorders.py", "cosim/seeds.py", "cosim/worlds.py")
+TRAINING_CODE = (
+    "cosim/engine/kernel.py",
+    "cosim/engine/records.py",
+    "cosim/engine/seeds.py",
+    "cosim/engine/worlds.py",
+    "cosim/config/mobility_checks.py",
+)
 """Co-simulation modules the training data come from, besides the whole agents package."""
 
 

@@ -19,7 +19,7 @@ from cosim.outputs.plots import plot_communication
 from cosim.outputs.tables import write_csv
 
 if TYPE_CHECKING:
-    from cosim.run import CompletedRun
+    from cosim.engine.completed import CompletedRun
 
 logger = logging.getLogger(__name__)
 

@@ -19,9 +19,10 @@ from pathlib import Path
 from typing import Any
 
 from cosim.awareness.models import cache_key
+from cosim.config.awareness_section import AwarenessSection
+from cosim.config.overrides import apply_overrides
+from cosim.config.scenario import Scenario, load_scenario, read_toml, validate_table
 from cosim.errors import Problem, ScenarioError
-from cosim.overrides import apply_overrides
-from cosim.scenario import AwarenessSection, Scenario, load_scenario, read_toml, validate_table
 from cosim.sweep.spec import SEED_KEY, SweepSpec
 
 UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
@@ -222,7 +223,7 @@ def origin_of(key: str, spec: SweepSpec, config: Configuration) -> str:
 
 def check_pair(spec: SweepSpec, runs: Sequence[PlannedRun]) -> None:
     """Raise :class:`ScenarioError` unless every run has the aggregated observer and observed."""
-    from cosim.worlds import vehicle_names  # imports agents
+    from cosim.engine.worlds import vehicle_names  # imports agents
 
     problems: list[Problem] = []
     for key in ("observer", "observed"):

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cosim.config.scenario import read_toml
+from cosim.config.schema import unknown_key
 from cosim.errors import Problem, ScenarioError
-from cosim.scenario import read_toml
-from cosim.schema import unknown_key
 
 TOP_TABLES = ("sweep", "fixed", "grid", "references", "aggregate")
 SWEEP_KEYS = ("name", "description", "base", "seeds")

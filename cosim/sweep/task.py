@@ -6,7 +6,7 @@ import logging
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.scenario import Scenario
+from cosim.config.scenario import Scenario
 
 logger = logging.getLogger(__name__)
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.scenario import SECTIONS
-from cosim.schema import describe
+from cosim.config.scenario import SECTIONS
+from cosim.config.schema import describe
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
 

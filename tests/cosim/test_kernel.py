@@ -12,10 +12,10 @@ from scipy import special, stats
 
 from channel.protocols import LossCause
 from cosim.api import run
-from cosim.kernel import Simulation
+from cosim.config.scenario import load_scenario
+from cosim.engine.kernel import Simulation
 from cosim.net.edca import access_category
 from cosim.net.phy import airtime_s
-from cosim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"

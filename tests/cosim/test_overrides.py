@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from cosim.config.overrides import apply_overrides, parse_value
 from cosim.errors import ScenarioError
-from cosim.overrides import apply_overrides, parse_value
 
 
 @pytest.mark.parametrize(

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from cosim.config.scenario import load_scenario
 from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(

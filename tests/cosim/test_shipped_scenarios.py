@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from cosim.api import run
-from cosim.scenario import load_scenario
+from cosim.config.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(

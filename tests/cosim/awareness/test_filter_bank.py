@@ -9,7 +9,8 @@ from awareness_paths import EMERGENCY, SHORT
 
 from cosim.api import load_scenario
 from cosim.awareness.bank import ABNORMALITY_PAYLOAD_BYTES, ViewSource
-from cosim.run import CompletedRun, simulate
+from cosim.engine.completed import CompletedRun
+from cosim.run import simulate
 
 LEADER, FOLLOWER = 0, 1
 

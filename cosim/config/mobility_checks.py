@@ -1,20 +1,17 @@
-"""Map a scenario's ``[mobility]`` table onto the world configurations of :mod:`agents.worlds`."""
+"""Map a scenario's ``[mobility]`` table onto :mod:`agents.worlds` configurations, and check it.
+
+Imported only when a table is otherwise valid: it imports the agents (highway-env).
+"""
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 from agents.controllers import IdmParams
 from agents.pedestrian import PedestrianEvent
 from agents.vehicle import VehicleConfigError
 from agents.worlds import ParkedWorldConfig, TrackWorldConfig
 from agents.worlds import build_world as build_agents_world
-from agents.worlds.base import World
-from agents.worlds.names import default_names
+from cosim.config.mobility_section import MobilitySection
 from cosim.errors import Problem
-
-if TYPE_CHECKING:
-    from cosim.scenario import MobilitySection, Scenario
 
 # agents' config field → scenario dotted key, for error messages
 TRACK_KEYS = {
@@ -104,16 +101,3 @@ def dotted_key(agents_key: str, keys: dict[str, str]) -> str:
     """Translate an agents config key (``pedestrians[0].time_s``) to a scenario dotted key."""
     leaf = agents_key.rsplit(".", 1)[-1]
     return keys.get(leaf, f"mobility ({agents_key})")
-
-
-def build_world(scenario: Scenario) -> World:
-    """The world of ``scenario`` (motion is deterministic; sensor noise lives in the sensors)."""
-    return build_agents_world(world_config(scenario.mobility))
-
-
-def vehicle_names(scenario: Scenario) -> tuple[str, ...]:
-    """Names of the scenario's vehicles, in station order, without building the world."""
-    config = world_config(scenario.mobility)
-    if isinstance(config, ParkedWorldConfig):
-        return config.names or default_names(config.count)
-    return config.names or default_names(config.n_vehicles)

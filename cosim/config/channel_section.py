@@ -13,8 +13,8 @@ from typing import Any
 
 from channel import registry
 from channel.errors import ChannelParameterError, UnknownModelError
+from cosim.config.schema import did_you_mean, join
 from cosim.errors import Problem
-from cosim.schema import did_you_mean, join
 
 STAGES = ("path_loss", "fading", "reception")
 DEFAULT_MODELS = {"path_loss": "friis", "fading": "rician", "reception": "threshold"}

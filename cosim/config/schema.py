@@ -216,3 +216,8 @@ def describe(cls: type, path: str = "") -> list[tuple[str, str, Any, str, str]]:
                 )
             )
     return rows
+
+
+def meta(doc: str, **rules: Any) -> dict[str, Any]:
+    """Field metadata: a one-line doc (with unit) and validation rules."""
+    return {"doc": doc, **rules}

@@ -25,14 +25,14 @@ from numpy.typing import NDArray
 
 from agents.sensing import SensorNoise, VehicleSensor
 from agents.worlds.base import World
-from cosim.ideal_link import IdealNetwork, IdealStation
+from cosim.config.scenario import Scenario
+from cosim.engine.records import Sample, SampleRecorder
+from cosim.engine.seeds import Purpose, Role, Streams
+from cosim.engine.worlds import build_world
 from cosim.net.frames import Frame, FrameLog, StationCounters
+from cosim.net.ideal import IdealNetwork, IdealStation
 from cosim.net.medium import Medium
 from cosim.net.station import Station
-from cosim.recorders import Sample, SampleRecorder
-from cosim.scenario import Scenario
-from cosim.seeds import Purpose, Role, Streams
-from cosim.worlds import build_world
 
 logger = logging.getLogger(__name__)
 

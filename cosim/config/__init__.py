@@ -1,0 +1,1 @@
+"""Configuration: the scenario schema, its sections, validation and ``--set`` overrides."""

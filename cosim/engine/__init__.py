@@ -1,0 +1,1 @@
+"""The run engine: one SimPy environment, its random streams, processes and records."""
