@@ -124,7 +124,7 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
         decision_rngs=streams.generators(Purpose.RX_DECISION, n),
         ed_threshold_dbm=radio.ed_threshold_dbm,
         cutoff_dbm=radio.cutoff_dbm,
-        log=FrameLog(log_out_of_range=True),
+        subscribers=(FrameLog(wants_out_of_range=True),),
         on_deliver=consume,
     )
     period_s = 1.0 / scenario.traffic.sample_rate_hz

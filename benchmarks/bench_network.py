@@ -105,7 +105,7 @@ def beaconing_run(
         np.full(n, 20.0),
         streams[:n],
         streams[n : 2 * n],
-        log=log,
+        subscribers=(log,),
         on_deliver=on_deliver if deliver else None,
     )
     stations = [

@@ -49,12 +49,14 @@ class RunResult:
 
 def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
     """Build and run the simulation of ``scenario`` (no files written)."""
-    sim = Simulation(scenario)
-    done = CompletedRun(sim)
+    bank: AwarenessBank | None = None
+    origin: str | None = None
     if scenario.awareness.enabled:
         models = obtain_models(scenario)
-        done.bank = AwarenessBank(sim, models)
-        done.models_origin = models.origin
+        bank = AwarenessBank(models)
+        origin = models.origin
+    sim = Simulation(scenario, content_policy=bank)
+    done = CompletedRun(sim, bank, origin)
     if not progress:
         sim.run()
         return done

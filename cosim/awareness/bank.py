@@ -38,6 +38,7 @@ from agents.evaluation import RocCurve
 from agents.mjpf import MJPF, MJPFConfig, StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
+from cosim.engine.hooks import FrameRequest
 from cosim.engine.kernel import Simulation
 from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
@@ -188,15 +189,22 @@ class ViewLog:
 class AwarenessBank:
     """The N × N filters of a run, wired into its :class:`~cosim.engine.kernel.Simulation`.
 
+    The bank is the run's content policy (:class:`cosim.engine.hooks.ContentPolicy`): pass it to
+    the :class:`~cosim.engine.kernel.Simulation`, which attaches it; it then filters every sample
+    and every delivered frame and decides what each frame carries (``awareness.share``).
+
     Parameters
     ----------
-    sim : Simulation
-        The run; the bank takes over its sample sink and consumes its deliveries.
     models : ModelSet
-        One model per vehicle of ``sim``, in the same order.
+        One model per vehicle of the simulation, in the same order.
     """
 
-    def __init__(self, sim: Simulation, models: ModelSet) -> None:
+    def __init__(self, models: ModelSet) -> None:
+        self.models = models
+
+    def attach(self, sim: Simulation) -> None:
+        """Build the filters of ``sim`` and start their processes."""
+        models = self.models
         self.sim = sim
         self.env = sim.env
         self.awareness = sim.scenario.awareness
@@ -223,14 +231,14 @@ class AwarenessBank:
         self.sent_kinds = {"observations": 0, "abnormality": 0}
         traffic = sim.scenario.traffic
         self.abnormality_bytes = traffic.header_bytes + ABNORMALITY_PAYLOAD_BYTES
-        sim.sample_sink = self._on_sample
-        sim.add_consumer(self._on_frame)
+        sim.subscribe_deliveries(self._on_frame)
         for i in range(self.n):
             for j in range(self.n):
                 process = self._own_filter(i) if i == j else self._remote_filter(i, j)
                 self.env.process(process)
 
-    def _on_sample(self, sample: Sample) -> None:
+    def on_sample(self, sample: Sample) -> None:
+        """Queue ``sample`` for its vehicle's own filter (which then decides the frame)."""
         self.inboxes[sample.vehicle][sample.vehicle].put(sample)
 
     def _on_frame(self, frame: Frame, receiver: int, rx_time_s: float) -> None:
@@ -257,11 +265,11 @@ class AwarenessBank:
         position = (float(sample.observation[0]), float(sample.observation[1]))
         if self._send_observations(i, sample.index, position):
             self.sent_kinds["observations"] += 1
-            self.sim.send_observation(sample)
+            self.sim.transmit(i, FrameRequest(sample, self.sim.scenario.traffic.frame_bytes))
             return
         self.sent_kinds["abnormality"] += 1
         shared = SharedAbnormality(i, sample.index, sample.time_s, own.theta, own.word)
-        self.sim.stations[i].send(self.abnormality_bytes, shared)
+        self.sim.transmit(i, FrameRequest(shared, self.abnormality_bytes))
 
     def _send_observations(self, i: int, index: int, position_m: tuple[float, float]) -> bool:
         share = self.awareness.share

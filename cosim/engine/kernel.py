@@ -4,19 +4,20 @@ Processes of a run (all in one :class:`simpy.Environment`, time in seconds):
 
 - **motion** — steps the world's kinematics every ``mobility.motion_step_s``;
 - **sampling**, one per vehicle — at ``traffic.sample_rate_hz`` with a random phase per vehicle
-  (vehicles' clocks are not synchronised), records the vehicle's sensor sample and hands one
-  frame carrying it to the vehicle's 802.11p station;
+  (vehicles' clocks are not synchronised), records the vehicle's sensor sample, tells the sample
+  subscribers and hands it to the content policy, which decides the frame
+  (:mod:`cosim.engine.hooks`);
 - the **medium** and **stations** (:mod:`cosim.net`) — contention, airtime, the channel, and
-  delivery of each decoded frame to the receivers' consumers at its arrival time.
+  delivery of each decoded frame to the delivery subscribers at its arrival time.
 
-A consumer is any callable ``consumer(frame, receiver_index, rx_time_s)``; the awareness layer
-plugs its filters in there. Nothing outside the medium decides whether or when a frame arrives.
+Every extension point is in :mod:`cosim.engine.hooks`. Nothing outside the medium decides
+whether or when a frame arrives.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -26,10 +27,21 @@ from numpy.typing import NDArray
 from agents.sensing import SensorNoise, VehicleSensor
 from agents.worlds.base import World
 from cosim.config.scenario import Scenario
+from cosim.engine.hooks import (
+    BoolArray,
+    ChangingPopulation,
+    ContentPolicy,
+    DeliverySubscriber,
+    FrameRequest,
+    ObservationFrames,
+    PopulationSubscriber,
+    SampleSubscriber,
+    TickSubscriber,
+)
 from cosim.engine.records import Sample, SampleRecorder
 from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import build_world
-from cosim.net.frames import Frame, FrameLog, StationCounters
+from cosim.net.frames import Frame, FrameLog, FrameSubscriber, StationCounters
 from cosim.net.ideal import IdealNetwork, IdealStation
 from cosim.net.medium import Medium
 from cosim.net.station import Station
@@ -39,15 +51,20 @@ logger = logging.getLogger(__name__)
 LOG_ALL_RECEIVERS_UP_TO = 16
 """Up to this many vehicles, every directed link gets a log row per frame, in range or not."""
 
-Consumer = Callable[[Frame, int, float], None]
-
 
 class Sender(Protocol):
     """A vehicle's radio interface: an EDCA station or an ideal link."""
 
     counters: StationCounters
 
-    def send(self, size_bytes: int, payload: object = None) -> Frame | None:
+    def send(
+        self,
+        size_bytes: int,
+        payload: object = None,
+        *,
+        rate_mbps: float | None = None,
+        tx_power_dbm: float | None = None,
+    ) -> Frame | None:
         """Hand a frame to the radio now."""
         ...
 
@@ -64,10 +81,21 @@ class Simulation:
         trace, to measure the network alone).
     role : Role
         ``Role.TRAINING`` when the run produces training data (its own random streams).
+    content_policy : ContentPolicy, optional
+        Decides per sample whether a frame is sent and what it carries (default
+        :class:`~cosim.engine.hooks.ObservationFrames`); attached at the end of construction.
+    frame_subscribers : sequence of FrameSubscriber
+        Told of every frame and its per-receiver outcomes, besides the run's frame log.
     """
 
     def __init__(
-        self, scenario: Scenario, world: World | None = None, role: Role = Role.RUN
+        self,
+        scenario: Scenario,
+        world: World | None = None,
+        role: Role = Role.RUN,
+        *,
+        content_policy: ContentPolicy | None = None,
+        frame_subscribers: Sequence[FrameSubscriber] = (),
     ) -> None:
         self.scenario = scenario
         self.streams = Streams(scenario.scenario.seed, role)
@@ -79,8 +107,14 @@ class Simulation:
         path_loss, fading, reception = scenario.channel.models()
         self.path_loss = path_loss
         self.reception = reception
-        self.log = FrameLog(log_out_of_range=n <= LOG_ALL_RECEIVERS_UP_TO)
-        self.consumers: list[Consumer] = []
+        self.log = FrameLog(wants_out_of_range=n <= LOG_ALL_RECEIVERS_UP_TO)
+        self.frame_subscribers: tuple[FrameSubscriber, ...] = (self.log, *frame_subscribers)
+        self._delivery_subscribers: list[DeliverySubscriber] = []
+        self._sample_subscribers: list[SampleSubscriber] = []
+        self._tick_subscribers: list[TickSubscriber] = []
+        self._population_subscribers: list[PopulationSubscriber] = []
+        self.active: BoolArray = np.ones(n, dtype=np.bool_)
+        """Which stations exist now (all, unless the world is a ChangingPopulation)."""
         self.stations: list[Sender] = (
             self._ideal_stations(n) if radio.ideal else self._edca_stations(n, fading, reception)
         )
@@ -98,14 +132,21 @@ class Simulation:
         self.samples = SampleRecorder(n)
         self.frame_bytes = scenario.traffic.frame_bytes
         self.period_s = 1.0 / scenario.traffic.sample_rate_hz
-        self.sample_sink: Callable[[Sample], None] = self.send_observation
-        """Where each new sample goes; by default its frame is handed to the MAC at once."""
+        self._population: ChangingPopulation | None = (
+            self.world if isinstance(self.world, ChangingPopulation) else None
+        )
+        if self._population is not None:
+            self.active = np.array(self._population.active(), dtype=np.bool_)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
         for i in range(n):
             phase_s = float(
                 self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s)
             )
             self.env.process(self._sampling(i, phase_s))
+        self.content_policy: ContentPolicy = (
+            content_policy if content_policy is not None else ObservationFrames()
+        )
+        self.content_policy.attach(self)
 
     def _edca_stations(self, n: int, fading: Any, reception: Any) -> list[Sender]:
         radio = self.scenario.radio
@@ -121,7 +162,7 @@ class Simulation:
             decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
             ed_threshold_dbm=radio.ed_threshold_dbm,
             cutoff_dbm=radio.cutoff_dbm,
-            log=self.log,
+            subscribers=self.frame_subscribers,
             on_deliver=self._deliver,
         )
         return [
@@ -145,22 +186,57 @@ class Simulation:
             self.path_loss,
             radio.frequency_hz,
             radio.tx_power_dbm,
-            self.log,
+            self.frame_subscribers,
             self._deliver,
         )
         return [IdealStation(network, i, radio.data_rate_mbps) for i in range(n)]
 
-    def send_observation(self, sample: Sample) -> None:
-        """Hand a frame carrying ``sample`` to its vehicle's station."""
-        self.stations[sample.vehicle].send(self.frame_bytes, sample)
+    def transmit(self, vehicle: int, request: FrameRequest) -> Frame | None:
+        """Hand the frame ``request`` describes to ``vehicle``'s radio now.
 
-    def add_consumer(self, consumer: Consumer) -> None:
-        """Call ``consumer(frame, receiver, rx_time_s)`` for every delivered frame."""
-        self.consumers.append(consumer)
+        Returns the queued frame, or ``None`` when the vehicle has left or its queue is full.
+        """
+        if not self.active[vehicle]:
+            return None
+        return self.stations[vehicle].send(
+            request.size_bytes,
+            request.payload,
+            rate_mbps=request.rate_mbps,
+            tx_power_dbm=request.tx_power_dbm,
+        )
+
+    def subscribe_samples(self, subscriber: SampleSubscriber) -> None:
+        """Call ``subscriber(sample)`` for every sensor sample, before the content policy."""
+        self._sample_subscribers.append(subscriber)
+
+    def subscribe_deliveries(self, subscriber: DeliverySubscriber) -> None:
+        """Call ``subscriber(frame, receiver, rx_time_s)`` for every decoded frame, on arrival."""
+        self._delivery_subscribers.append(subscriber)
+
+    def subscribe_ticks(self, subscriber: TickSubscriber) -> None:
+        """Call ``subscriber(now_s)`` after every motion step."""
+        self._tick_subscribers.append(subscriber)
+
+    def subscribe_population(self, subscriber: PopulationSubscriber) -> None:
+        """Call ``subscriber(active, entered, left, now_s)`` when vehicles enter or leave."""
+        self._population_subscribers.append(subscriber)
 
     def _deliver(self, frame: Frame, receiver: int, rx_time_s: float) -> None:
-        for consumer in self.consumers:
-            consumer(frame, receiver, rx_time_s)
+        if not self.active[receiver]:
+            return
+        for subscriber in self._delivery_subscribers:
+            subscriber(frame, receiver, rx_time_s)
+
+    def _update_population(self, population: ChangingPopulation) -> None:
+        active = np.array(population.active(), dtype=np.bool_)
+        if np.array_equal(active, self.active):
+            return
+        entered = tuple(np.flatnonzero(active & ~self.active).tolist())
+        left = tuple(np.flatnonzero(~active & self.active).tolist())
+        self.active = active
+        now = self.env.now
+        for subscriber in self._population_subscribers:
+            subscriber(active, entered, left, now)
 
     def _motion(self, dt_s: float) -> Any:
         step = 0
@@ -170,6 +246,10 @@ class Simulation:
             # absolute times, so float error does not accumulate over many steps
             yield self.env.timeout(start_s + step * dt_s - self.env.now)
             self.world.step(dt_s)
+            if self._population is not None:
+                self._update_population(self._population)
+            for subscriber in self._tick_subscribers:
+                subscriber(self.env.now)
 
     def _sampling(self, vehicle: int, phase_s: float) -> Any:
         sensor = self.sensors[vehicle]
@@ -177,13 +257,17 @@ class Simulation:
         while True:
             due_s = phase_s + k * self.period_s
             yield self.env.timeout(max(0.0, due_s - self.env.now))
+            k += 1
+            if not self.active[vehicle]:
+                continue
             state = self.world.state_of(vehicle)
             obs = sensor.sample(state)
             observation = np.array(obs[:4])
-            sample = Sample(vehicle, k, self.env.now, observation, obs.abnormal)
+            sample = Sample(vehicle, k - 1, self.env.now, observation, obs.abnormal)
             self.samples.append(sample, state)
-            self.sample_sink(sample)
-            k += 1
+            for subscriber in self._sample_subscribers:
+                subscriber(sample)
+            self.content_policy.on_sample(sample)
 
     def run(
         self, until_s: float | None = None, progress: Callable[[float], None] | None = None

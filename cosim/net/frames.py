@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
 
 from channel.protocols import LossCause
+
+IndexArray = NDArray[np.intp]
+"""Station indices (``0 .. N-1``)."""
 
 
 @dataclass(slots=True, eq=False)
@@ -34,6 +37,8 @@ class Frame:
         Start and end of its transmission at the sender (s); NaN until it goes on air.
     backoff_slots : int
         Backoff drawn for it, in slots; ``-1`` when it got immediate access (no backoff drawn).
+    tx_power_dbm : float or None
+        Transmit power chosen for this frame (dBm); ``None``: the station's configured power.
     """
 
     frame_id: int
@@ -45,6 +50,7 @@ class Frame:
     tx_start_s: float = math.nan
     tx_end_s: float = math.nan
     backoff_slots: int = -1
+    tx_power_dbm: float | None = None
 
 
 @dataclass(slots=True)
@@ -142,6 +148,38 @@ FRAME_COLUMNS: dict[str, DTypeLike] = {
 """Columns of :meth:`FrameLog.frames`, one row per frame sent or dropped at the queue."""
 
 
+class FrameSubscriber(Protocol):
+    """What the medium tells about frames: the frame log is one subscriber, streams are others.
+
+    Attributes
+    ----------
+    wants_out_of_range : bool
+        Whether :meth:`on_receptions` should also get a ``BELOW_SENSITIVITY`` row for every
+        station outside a frame's power cut-off (costs a row per station and frame).
+    """
+
+    wants_out_of_range: bool
+
+    def on_frame(self, frame: Frame, cause: LossCause) -> None:
+        """A frame went on the air (``cause`` NONE, at its tx start) or was refused by a full
+        queue (``QUEUE_FULL``, times NaN)."""
+        ...
+
+    def on_receptions(
+        self,
+        frame: Frame,
+        receiver: IndexArray,
+        rx_time_s: NDArray[np.float64],
+        cause: NDArray[np.int8],
+        distance_m: NDArray[np.float64],
+        rx_power_dbm: NDArray[np.float64],
+        sinr_db: NDArray[np.float64],
+    ) -> None:
+        """Outcome of ``frame`` at each receiver, at its tx end (arrays of shape (n,), owned by
+        the caller's frame: copy them before modifying)."""
+        ...
+
+
 class FrameLog:
     """Records of a run, appended as they happen, exported as dicts of NumPy arrays.
 
@@ -154,18 +192,18 @@ class FrameLog:
 
     Parameters
     ----------
-    log_out_of_range : bool
+    wants_out_of_range : bool
         Also write a ``BELOW_SENSITIVITY`` row for every station outside a frame's power cut-off.
     """
 
-    def __init__(self, log_out_of_range: bool = False) -> None:
-        self.log_out_of_range = log_out_of_range
+    def __init__(self, wants_out_of_range: bool = False) -> None:
+        self.wants_out_of_range = wants_out_of_range
         self._rx = _Columns(_ROW_COLUMNS, 4096)
         self._pending: list[tuple[Any, ...]] = []
         self._pending_rows = 0
         self._frame_rows: list[tuple[int, int, int, float, float, float, float, int, int]] = []
 
-    def add_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
+    def on_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
         """Append one row to the frame table."""
         self._frame_rows.append(
             (
@@ -181,10 +219,10 @@ class FrameLog:
             )
         )
 
-    def add_receptions(
+    def on_receptions(
         self,
         frame: Frame,
-        receiver: NDArray[np.intp],
+        receiver: IndexArray,
         rx_time_s: NDArray[np.float64],
         cause: NDArray[np.int8],
         distance_m: NDArray[np.float64],

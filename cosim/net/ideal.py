@@ -7,7 +7,7 @@ paper's "no loss" row: perfect communication with the physical minimum of delay.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import cast
 
 import numpy as np
@@ -15,7 +15,7 @@ import simpy
 from numpy.typing import NDArray
 
 from channel.protocols import LossCause, PathLossModel
-from cosim.net.frames import Frame, FrameLog, StationCounters
+from cosim.net.frames import Frame, FrameSubscriber, StationCounters
 from cosim.net.phy import airtime_s, propagation_delay_s
 
 DeliverCallback = Callable[[Frame, int, float], None]
@@ -33,7 +33,8 @@ class IdealNetwork:
         Only for the logged mean received power (dBm).
     freq_hz, tx_power_dbm : float
         Carrier frequency (Hz) and transmit power (dBm), for the logged power.
-    log : FrameLog
+    subscribers : sequence of FrameSubscriber
+        Told of every frame and its receptions.
     on_deliver : callable
         ``on_deliver(frame, receiver, rx_time_s)`` at each arrival.
     """
@@ -45,7 +46,7 @@ class IdealNetwork:
         path_loss: PathLossModel,
         freq_hz: float,
         tx_power_dbm: float,
-        log: FrameLog,
+        subscribers: Sequence[FrameSubscriber],
         on_deliver: DeliverCallback,
     ) -> None:
         self.env = env
@@ -53,7 +54,7 @@ class IdealNetwork:
         self.path_loss = path_loss
         self.freq_hz = freq_hz
         self.tx_power_dbm = tx_power_dbm
-        self.log = log
+        self.subscribers = tuple(subscribers)
         self.on_deliver = on_deliver
         self._next_id = 0
 
@@ -71,16 +72,14 @@ class IdealNetwork:
             np.linalg.norm(positions[receivers] - positions[sender], axis=1), 1e-3
         )
         arrival_s = frame.tx_end_s + propagation_delay_s(distance_m)
-        self.log.add_frame(frame)
-        self.log.add_receptions(
-            frame,
-            receivers,
-            arrival_s,
-            np.full(receivers.size, LossCause.NONE, dtype=np.int8),
-            distance_m,
-            self.tx_power_dbm + self.path_loss.gain_db(distance_m, self.freq_hz),
-            np.full(receivers.size, np.inf),
-        )
+        cause = np.full(receivers.size, LossCause.NONE, dtype=np.int8)
+        rx_power_dbm = self.tx_power_dbm + self.path_loss.gain_db(distance_m, self.freq_hz)
+        sinr_db = np.full(receivers.size, np.inf)
+        for subscriber in self.subscribers:
+            subscriber.on_frame(frame, LossCause.NONE)
+            subscriber.on_receptions(
+                frame, receivers, arrival_s, cause, distance_m, rx_power_dbm, sinr_db
+            )
         for r, t in zip(receivers.tolist(), arrival_s.tolist(), strict=True):
             event = self.env.timeout(t - now, value=(frame, r))
             event.callbacks.append(self._arrive)
@@ -100,8 +99,16 @@ class IdealStation:
         self.rate_mbps = rate_mbps
         self.counters = StationCounters()
 
-    def send(self, size_bytes: int, payload: object = None) -> Frame:
-        """Transmit a frame now."""
+    def send(
+        self,
+        size_bytes: int,
+        payload: object = None,
+        *,
+        rate_mbps: float | None = None,
+        tx_power_dbm: float | None = None,
+    ) -> Frame:
+        """Transmit a frame now (an ideal link ignores the power; the rate sets the airtime)."""
         self.counters.queued += 1
         self.counters.transmitted += 1
-        return self.network.transmit(self.index, size_bytes, self.rate_mbps, payload)
+        rate = self.rate_mbps if rate_mbps is None else rate_mbps
+        return self.network.transmit(self.index, size_bytes, rate, payload)

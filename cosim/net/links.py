@@ -14,16 +14,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from channel.protocols import FadingModel, PathLossModel
+from cosim.net.frames import IndexArray
 from cosim.net.phy import SPEED_OF_LIGHT_MPS
 
 FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 FADING_BLOCK_DRAWS: int = 8192
 """Fading gains pre-drawn per sender and block: ``max(1, 8192 // N)`` frames of ``N`` links."""
 
 
-_NO_STATIONS: IntArray = np.zeros(0, dtype=np.intp)
+_NO_STATIONS: IndexArray = np.zeros(0, dtype=np.intp)
 _NO_STATIONS.flags.writeable = False
 
 
@@ -51,7 +51,7 @@ class SenderLinks:
     """
 
     sender: int
-    receivers: IntArray
+    receivers: IndexArray
     distance_m: FloatArray
     delay_s: FloatArray
     mean_rx_dbm: FloatArray
@@ -59,9 +59,9 @@ class SenderLinks:
     all_distance_m: FloatArray
     all_mean_rx_dbm: FloatArray
     within: NDArray[np.bool_]
-    _out_of_range: IntArray | None = field(default=None, init=False, repr=False)
+    _out_of_range: IndexArray | None = field(default=None, init=False, repr=False)
 
-    def out_of_range(self) -> IntArray:
+    def out_of_range(self) -> IndexArray:
         """The stations outside the cut-off, sender excluded (sorted indices; computed once)."""
         out = self._out_of_range
         if out is None:

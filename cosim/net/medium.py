@@ -19,14 +19,13 @@ import simpy
 from numpy.typing import NDArray
 
 from channel.protocols import FadingModel, LossCause, PathLossModel, ReceptionModel
-from cosim.net.frames import Frame, FrameLog
+from cosim.net.frames import Frame, FrameSubscriber, IndexArray
 from cosim.net.links import FadingDraws, LinkTable, SenderLinks
 from cosim.net.phy import airtime_s
 
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 _HALF_DUPLEX = np.int8(LossCause.HALF_DUPLEX)
 _NOT_SYNCHRONISED = np.int8(LossCause.NOT_SYNCHRONISED)
@@ -111,8 +110,9 @@ class Medium:
         rate's sync threshold and 13 dB under the thermal noise floor.
     min_distance_m : float
         Distances are clamped to at least this (m) before path loss (co-located stations).
-    log : FrameLog, optional
-        Where frames and receptions are recorded.
+    subscribers : sequence of FrameSubscriber
+        Told of every frame put on the air or dropped at a queue, and of its per-receiver
+        outcomes when it ends (the frame log is one of them).
     on_deliver : callable, optional
         ``on_deliver(frame, receiver_index, rx_time_s)`` for each decoded frame, at its arrival.
     capture_threshold_db : float, optional
@@ -134,7 +134,7 @@ class Medium:
         ed_threshold_dbm: float = -65.0,
         cutoff_dbm: float = -110.0,
         min_distance_m: float = 1.0,
-        log: FrameLog | None = None,
+        subscribers: Sequence[FrameSubscriber] = (),
         on_deliver: DeliverCallback | None = None,
         capture_threshold_db: float | None = None,
     ) -> None:
@@ -164,7 +164,8 @@ class Medium:
         self.ed_threshold_dbm = float(ed_threshold_dbm)
         self.cutoff_dbm = float(cutoff_dbm)
         self.min_distance_m = float(min_distance_m)
-        self.log = log
+        self.subscribers = tuple(subscribers)
+        self._out_of_range_wanted = any(s.wants_out_of_range for s in self.subscribers)
         self.on_deliver = on_deliver
         if capture_threshold_db is not None and not math.isfinite(capture_threshold_db):
             raise MediumConfigError(
@@ -213,16 +214,25 @@ class Medium:
             raise MediumConfigError(f"station {i} is already attached to this medium")
         self._listeners[i] = station
 
-    def new_frame(self, sender: int, size_bytes: int, rate_mbps: float, payload: object) -> Frame:
+    def new_frame(
+        self,
+        sender: int,
+        size_bytes: int,
+        rate_mbps: float,
+        payload: object,
+        tx_power_dbm: float | None = None,
+    ) -> Frame:
         """Create a frame with the next id, created now."""
         fid = self._next_frame_id
         self._next_frame_id = fid + 1
-        return Frame(fid, sender, size_bytes, rate_mbps, payload, self.env.now)
+        return Frame(
+            fid, sender, size_bytes, rate_mbps, payload, self.env.now, tx_power_dbm=tx_power_dbm
+        )
 
     def record_drop(self, frame: Frame) -> None:
         """Record a frame refused by its sender's full queue."""
-        if self.log is not None:
-            self.log.add_frame(frame, LossCause.QUEUE_FULL)
+        for subscriber in self.subscribers:
+            subscriber.on_frame(frame, LossCause.QUEUE_FULL)
 
     def set_contending(self, index: int, contending: bool) -> None:
         """Whether station ``index`` wants carrier-sense transitions (it has a frame pending)."""
@@ -346,8 +356,8 @@ class Medium:
         self._on_air[fid] = _OnAir(
             frame, links, rx_dbm, rx_mw, status, interference, fade_db, touched
         )
-        if self.log is not None:
-            self.log.add_frame(frame)
+        for subscriber in self.subscribers:
+            subscriber.on_frame(frame, LossCause.NONE)
         if turned_busy.shape[0]:
             listeners = self._listeners
             for j in turned_busy.tolist():
@@ -361,7 +371,7 @@ class Medium:
     def _capture(
         self,
         fid: int,
-        cand: IntArray,
+        cand: IndexArray,
         rx_dbm: FloatArray,
         contested: NDArray[np.bool_],
         locked: NDArray[np.int64],
@@ -439,21 +449,8 @@ class Medium:
         else:
             decoded = outcome.decoded
 
-        if self.log is not None:
-            rx_time = now + links.delay_s
-            rx_time[~decoded] = np.nan
-            self.log.add_receptions(
-                frame, cand, rx_time, cause, links.distance_m, on_air.rx_power_dbm, outcome.sinr_db
-            )
-            out = links.out_of_range() if self.log.log_out_of_range else _NONE
-            if out.shape[0]:
-                m = out.shape[0]
-                nan = np.full(m, np.nan)
-                below = np.full(m, _BELOW, dtype=np.int8)
-                out_dbm = links.all_mean_rx_dbm[out] + on_air.fade_db[out]
-                self.log.add_receptions(
-                    frame, out, nan, below, links.all_distance_m[out], out_dbm, nan
-                )
+        if self.subscribers:
+            self._report_receptions(frame, on_air, cause, decoded, outcome.sinr_db, now)
 
         if self.on_deliver is not None and np.count_nonzero(decoded):
             self._schedule_deliveries(frame, cand[decoded], links.delay_s[decoded])
@@ -468,7 +465,38 @@ class Medium:
                 if other is not None:
                     other.on_medium_idle(now)
 
-    def _schedule_deliveries(self, frame: Frame, receivers: IntArray, delay_s: FloatArray) -> None:
+    def _report_receptions(
+        self,
+        frame: Frame,
+        on_air: _OnAir,
+        cause: NDArray[np.int8],
+        decoded: NDArray[np.bool_],
+        sinr_db: FloatArray,
+        now: float,
+    ) -> None:
+        """Tell the subscribers each candidate's outcome (and, if wanted, the out-of-range rows)."""
+        links = on_air.links
+        cand = links.receivers
+        rx_time = now + links.delay_s
+        rx_time[~decoded] = np.nan
+        self._each_receptions(
+            frame, cand, rx_time, cause, links.distance_m, on_air.rx_power_dbm, sinr_db
+        )
+        out = links.out_of_range() if self._out_of_range_wanted else _NONE
+        if out.shape[0]:
+            m = out.shape[0]
+            nan = np.full(m, np.nan)
+            below = np.full(m, _BELOW, dtype=np.int8)
+            out_dbm = links.all_mean_rx_dbm[out] + on_air.fade_db[out]
+            self._each_receptions(frame, out, nan, below, links.all_distance_m[out], out_dbm, nan)
+
+    def _each_receptions(self, frame: Frame, *columns: NDArray[Any]) -> None:
+        for subscriber in self.subscribers:
+            subscriber.on_receptions(frame, *columns)
+
+    def _schedule_deliveries(
+        self, frame: Frame, receivers: IndexArray, delay_s: FloatArray
+    ) -> None:
         if receivers.shape[0] == 1:
             ev = self.env.timeout(float(delay_s[0]), value=(frame, [int(receivers[0])]))
             ev.callbacks.append(self._deliver)

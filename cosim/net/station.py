@@ -108,7 +108,14 @@ class Station:
         """Backoff slots still to count (as of the last freeze or countdown start)."""
         return self._remaining
 
-    def send(self, size_bytes: int, payload: object = None) -> Frame | None:
+    def send(
+        self,
+        size_bytes: int,
+        payload: object = None,
+        *,
+        rate_mbps: float | None = None,
+        tx_power_dbm: float | None = None,
+    ) -> Frame | None:
         """Hand a broadcast frame to the MAC now.
 
         Parameters
@@ -117,6 +124,10 @@ class Station:
             PSDU length on air (bytes).
         payload : object
             Opaque content, delivered with the frame.
+        rate_mbps : float, optional
+            Data rate of this frame (Mbps); default the station's.
+        tx_power_dbm : float, optional
+            Transmit power of this frame (dBm); default the station's.
 
         Returns
         -------
@@ -131,7 +142,8 @@ class Station:
         whole = isinstance(size_bytes, int | np.integer) and not isinstance(size_bytes, bool)
         if not (whole and size_bytes >= 1):
             raise ValueError(f"size_bytes must be an integer >= 1 byte, got {size_bytes!r}")
-        frame = self.medium.new_frame(self.index, size_bytes, self.rate_mbps, payload)
+        rate = self.rate_mbps if rate_mbps is None else rate_mbps
+        frame = self.medium.new_frame(self.index, size_bytes, rate, payload, tx_power_dbm)
         if len(self._queue) >= self.queue_limit:
             self.counters.dropped += 1
             self.medium.record_drop(frame)

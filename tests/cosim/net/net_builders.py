@@ -50,7 +50,7 @@ def make_network(
     ed_threshold_dbm: float = -65.0,
     cutoff_dbm: float = -110.0,
     queue_limit: int = 16,
-    log_out_of_range: bool = False,
+    wants_out_of_range: bool = False,
     freq_hz: float = 5.9e9,
     capture_threshold_db: float | None = None,
 ) -> Network:
@@ -59,7 +59,7 @@ def make_network(
     n = pos.shape[0]
     env = simpy.Environment()
     streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3 * n)]
-    log = FrameLog(log_out_of_range=log_out_of_range)
+    log = FrameLog(wants_out_of_range=wants_out_of_range)
     power = np.broadcast_to(np.asarray(tx_power_dbm, dtype=np.float64), (n,)).copy()
     net_box: list[Network] = []
 
@@ -78,7 +78,7 @@ def make_network(
         decision_rngs=streams[n : 2 * n],
         ed_threshold_dbm=ed_threshold_dbm,
         cutoff_dbm=cutoff_dbm,
-        log=log,
+        subscribers=(log,),
         on_deliver=deliver,
         capture_threshold_db=capture_threshold_db,
     )

@@ -160,7 +160,7 @@ def test_stations_beyond_the_cutoff_are_neither_receivers_nor_interferers() -> N
     far_dbm = 20.0 + float(friis.gain_db(np.array([5000.0]), FREQ_HZ)[0])
     assert far_dbm > -110.0  # inside the default cut-off ...
     for log_out in (False, True):
-        net = make_network(pos, cutoff_dbm=far_dbm + 1.0, log_out_of_range=log_out)
+        net = make_network(pos, cutoff_dbm=far_dbm + 1.0, wants_out_of_range=log_out)
         net.send_at(0.1, 0)
         net.env.run(until=1.0)
         rx = net.log.receptions()
@@ -206,7 +206,7 @@ def test_positions_are_read_once_per_frame_and_checked() -> None:
         np.array([20.0, 20.0]),
         streams[:2],
         streams[2:4],
-        log=FrameLog(),
+        subscribers=(FrameLog(),),
         on_deliver=lambda f, r, t: store.put((f, r, t)),
     )
     stations = [Station(env, medium, i, rng=streams[4 + i]) for i in range(2)]
