@@ -14,6 +14,9 @@ half, only the position block of each posterior covariance is carried (see
 particles share that block, so the matrix work per step is one d×d update whatever the particle
 count, and the per-particle work is vector arithmetic (``K_p y = P⁻_pp S⁻¹ y``,
 ``K_v y = Q_vp(W') S⁻¹ y``).
+
+Why this module is long: the predict, update, resampling and abnormality steps share the
+covariance table above; split across modules they would have to expose it.
 """
 
 from __future__ import annotations

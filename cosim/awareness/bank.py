@@ -38,8 +38,7 @@ from agents.evaluation import RocCurve
 from agents.mjpf import MJPF, MJPFConfig, StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
-from cosim.engine.hooks import FrameRequest
-from cosim.engine.kernel import Simulation
+from cosim.engine.hooks import Engine, FrameRequest
 from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
 from cosim.net.frames import Frame
@@ -202,7 +201,7 @@ class AwarenessBank:
     def __init__(self, models: ModelSet) -> None:
         self.models = models
 
-    def attach(self, sim: Simulation) -> None:
+    def attach(self, sim: Engine) -> None:
         """Build the filters of ``sim`` and start their processes."""
         models = self.models
         self.sim = sim

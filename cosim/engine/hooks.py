@@ -22,17 +22,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
+import simpy
 from numpy.typing import NDArray
 
 from agents.worlds.base import World
-from cosim.engine.records import Sample
+from cosim.config.scenario import Scenario
+from cosim.engine.records import Sample, SampleRecorder
+from cosim.engine.seeds import Streams
 from cosim.net.frames import Frame
-
-if TYPE_CHECKING:  # the kernel imports this module; policies receive the kernel at attach time
-    from cosim.engine.kernel import Simulation
 
 BoolArray = NDArray[np.bool_]
 
@@ -66,6 +66,40 @@ class FrameRequest:
     tx_power_dbm: float | None = None
 
 
+class Engine(Protocol):
+    """What a content policy may use of the running simulation (the kernel satisfies it).
+
+    Attributes
+    ----------
+    env : simpy.Environment
+    scenario : Scenario
+    names : tuple of str
+        Vehicle ids, in station order.
+    streams : Streams
+        The run's random streams (a policy takes its own purpose from them).
+    samples : SampleRecorder
+        Every sample so far.
+    """
+
+    env: simpy.Environment
+    scenario: Scenario
+    names: tuple[str, ...]
+    streams: Streams
+    samples: SampleRecorder
+
+    def transmit(self, vehicle: int, request: FrameRequest) -> Frame | None:
+        """Hand the frame ``request`` describes to ``vehicle``'s radio now."""
+        ...
+
+    def subscribe_deliveries(self, subscriber: DeliverySubscriber) -> None:
+        """Call ``subscriber(frame, receiver, rx_time_s)`` for every decoded frame."""
+        ...
+
+    def subscribe_ticks(self, subscriber: TickSubscriber) -> None:
+        """Call ``subscriber(now_s)`` after every motion step."""
+        ...
+
+
 class ContentPolicy(Protocol):
     """Decides, for every sensor sample, whether its vehicle sends a frame and what it carries.
 
@@ -74,7 +108,7 @@ class ContentPolicy(Protocol):
     send, the policy calls ``sim.transmit(vehicle, FrameRequest(...))`` — at once or later.
     """
 
-    def attach(self, sim: Simulation) -> None:
+    def attach(self, sim: Engine) -> None:
         """Bind to the simulation that will call :meth:`on_sample`."""
         ...
 
@@ -87,10 +121,10 @@ class ObservationFrames:
     """The default policy: every sample goes out at once in a frame of ``traffic`` size."""
 
     def __init__(self) -> None:
-        self._sim: Simulation | None = None
+        self._sim: Engine | None = None
         self._frame_bytes = 0
 
-    def attach(self, sim: Simulation) -> None:
+    def attach(self, sim: Engine) -> None:
         """Remember the simulation and its frame size."""
         self._sim = sim
         self._frame_bytes = sim.scenario.traffic.frame_bytes

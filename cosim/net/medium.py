@@ -4,6 +4,9 @@ One :class:`Medium` serves ``N`` stations (indices ``0 .. N-1``). Each transmiss
 SimPy events (start, end) and one vectorised channel evaluation over the stations whose mean
 received power is above the cut-off; decoded frames are handed to ``on_deliver`` at their
 arrival time, one event per distinct arrival time.
+
+Why this module is long: the on-air state and the SimPy event code are still one class; they
+are being separated (the on-air state as pure arrays).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ from cosim.engine.kernel import Simulation
 from cosim.net.edca import access_category
 from cosim.net.phy import airtime_s
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCENARIOS = ROOT / "scenarios"
 C_MPS = 299_792_458.0
 FRIIS_1M_DB = 20 * math.log10(4 * math.pi * 5.9e9 / C_MPS)  # 47.86 dB
