@@ -67,10 +67,11 @@ def replay_run(trace_world: TraceWorld) -> tuple[float, int, float]:
     return wall, events_processed(sim.env), scenario.scenario.duration_s
 
 
-def beacon_phases_s(streams: Streams, n: int, period_s: float) -> list[float]:
+def beacon_phases_s(streams: Streams, names: tuple[str, ...], period_s: float) -> list[float]:
     """Each vehicle's first beacon time (s), uniform in one period, from its own stream."""
     return [
-        float(streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0.0, period_s)) for i in range(n)
+        float(streams.generator(Purpose.SAMPLING_PHASE, name).uniform(0.0, period_s))
+        for name in names
     ]
 
 
@@ -104,7 +105,8 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
     start = time.perf_counter()
     env = simpy.Environment()
     radio = scenario.radio
-    n = len(trace_world.names)
+    names = tuple(trace_world.names)
+    n = len(names)
     streams = Streams(scenario.scenario.seed, Role.RUN)
     path_loss, fading, reception = scenario.channel.models()
     delivered = [0]
@@ -120,8 +122,8 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
         reception,
         freq_hz=radio.frequency_hz,
         tx_power_dbm=np.full(n, radio.tx_power_dbm),
-        link_rngs=streams.generators(Purpose.LINK_FADING, n),
-        decision_rngs=streams.generators(Purpose.RX_DECISION, n),
+        link_rngs=streams.generators(Purpose.LINK_FADING, names),
+        decision_rngs=streams.generators(Purpose.RX_DECISION, names),
         ed_threshold_dbm=radio.ed_threshold_dbm,
         cutoff_dbm=radio.cutoff_dbm,
         subscribers=(FrameLog(wants_out_of_range=True),),
@@ -136,14 +138,14 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
             station.send(frame_bytes, None)
             yield env.timeout(period_s)
 
-    for i, phase_s in enumerate(beacon_phases_s(streams, n, period_s)):
+    for i, phase_s in enumerate(beacon_phases_s(streams, names, period_s)):
         station = Station(
             env,
             medium,
             i,
             radio.access_category,
             radio.data_rate_mbps,
-            rng=streams.generator(Purpose.MAC_BACKOFF, i),
+            rng=streams.generator(Purpose.MAC_BACKOFF, names[i]),
             queue_limit=radio.queue_limit,
         )
         env.process(beacon(station, phase_s))
@@ -160,11 +162,12 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
     start = time.perf_counter()
     env = simpy.Environment()
     radio = scenario.radio
-    n = len(trace_world.names)
+    names = tuple(trace_world.names)
+    n = len(names)
     streams = Streams(scenario.scenario.seed, Role.RUN)
     path_loss, fading, reception = scenario.channel.models()
-    fading_rows = FadingDraws(fading, streams.generators(Purpose.LINK_FADING, n), n)
-    decision_rngs = streams.generators(Purpose.RX_DECISION, n)
+    fading_rows = FadingDraws(fading, streams.generators(Purpose.LINK_FADING, names), n)
+    decision_rngs = streams.generators(Purpose.RX_DECISION, names)
     others = [np.array([j for j in range(n) if j != i]) for i in range(n)]
     no_interference = np.zeros(n - 1)
     rate_mbps, frame_bytes = radio.data_rate_mbps, scenario.traffic.frame_bytes
@@ -202,7 +205,7 @@ def floor_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int, 
             env.timeout(aifs_s, value=sender).callbacks.append(access)
             yield env.timeout(period_s)
 
-    for i, phase_s in enumerate(beacon_phases_s(streams, n, period_s)):
+    for i, phase_s in enumerate(beacon_phases_s(streams, names, period_s)):
         env.process(beacon(i, phase_s))
     return run_replayed(env, trace_world, scenario, start, delivered)
 

@@ -215,7 +215,7 @@ class AwarenessBank:
                 MJPF(
                     models.models[j],
                     self.awareness.n_particles,
-                    sim.streams.generator(Purpose.FILTER, j),
+                    sim.streams.generator(Purpose.FILTER, sim.names[j]),
                     config,
                 )
                 for j in range(self.n)

@@ -90,9 +90,9 @@ def train_models(training: Scenario, awareness: AwarenessSection) -> ModelSet:
     streams = Streams(training.scenario.seed, Role.TRAINING)
     series = training_series(training)
     models = []
-    for i, (name, observations) in enumerate(series.items()):
+    for name, observations in series.items():
         logger.info("learning the DBN of %s from %d samples", name, observations.shape[0])
-        rng = streams.generator(Purpose.TRAINING, i)
+        rng = streams.generator(Purpose.TRAINING, name)
         try:
             models.append(train_dbn(observations[:, columns], dt_s, config, rng))
         except LearningError as exc:

@@ -103,6 +103,8 @@ class Simulation:
         self.world: World = world if world is not None else build_world(scenario)
         self.names = tuple(self.world.names)
         n = len(self.names)
+        if len(set(self.names)) != n:
+            raise ValueError(f"vehicle ids must be unique (they key random streams): {self.names}")
         radio = scenario.radio
         path_loss, fading, reception = scenario.channel.models()
         self.path_loss = path_loss
@@ -126,8 +128,8 @@ class Simulation:
             power_mode=sensing.power_mode,
         )
         self.sensors = [
-            VehicleSensor(self.world, i, noise, self.streams.generator(Purpose.SENSOR, i))
-            for i in range(n)
+            VehicleSensor(self.world, i, noise, self.streams.generator(Purpose.SENSOR, name))
+            for i, name in enumerate(self.names)
         ]
         self.samples = SampleRecorder(n)
         self.frame_bytes = scenario.traffic.frame_bytes
@@ -140,7 +142,9 @@ class Simulation:
         self.env.process(self._motion(scenario.mobility.motion_step_s))
         for i in range(n):
             phase_s = float(
-                self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s)
+                self.streams.generator(Purpose.SAMPLING_PHASE, self.names[i]).uniform(
+                    0, self.period_s
+                )
             )
             self.env.process(self._sampling(i, phase_s))
         self.content_policy: ContentPolicy = (
@@ -158,8 +162,8 @@ class Simulation:
             reception,
             freq_hz=radio.frequency_hz,
             tx_power_dbm=np.full(n, radio.tx_power_dbm),
-            link_rngs=self.streams.generators(Purpose.LINK_FADING, n),
-            decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
+            link_rngs=self.streams.generators(Purpose.LINK_FADING, self.names),
+            decision_rngs=self.streams.generators(Purpose.RX_DECISION, self.names),
             ed_threshold_dbm=radio.ed_threshold_dbm,
             cutoff_dbm=radio.cutoff_dbm,
             subscribers=self.frame_subscribers,
@@ -172,7 +176,7 @@ class Simulation:
                 i,
                 radio.access_category,
                 radio.data_rate_mbps,
-                rng=self.streams.generator(Purpose.MAC_BACKOFF, i),
+                rng=self.streams.generator(Purpose.MAC_BACKOFF, self.names[i]),
                 queue_limit=radio.queue_limit,
             )
             for i in range(n)
