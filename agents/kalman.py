@@ -13,7 +13,8 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-_LOG_2PI = float(np.log(2.0 * np.pi))
+LOG_2PI = float(np.log(2.0 * np.pi))
+"""ln 2π, of every Gaussian log-density."""
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,7 @@ def gaussian_log_likelihood(
     """
     m = innovation.shape[-1]
     maha = np.einsum("...i,...ij,...j->...", innovation, precision, innovation)
-    return -0.5 * (maha + logdet + m * _LOG_2PI)
+    return -0.5 * (maha + logdet + m * LOG_2PI)
 
 
 def update(

@@ -29,13 +29,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.abnormality import Aggregate, hellinger_from_bhattacharyya, symmetric_kl
-from agents.kalman import joseph_position_update
+from agents.kalman import LOG_2PI, joseph_position_update
 from agents.learning.model import DBNModel
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-_LOG_2PI = float(np.log(2.0 * np.pi))
 
 DEFAULT_N_PARTICLES = 150
 """Particle count used by the validation (≈ 180 µs per step on the 2-core test machine)."""
@@ -360,7 +359,7 @@ class MJPF:
             whitened = np.einsum("nij,nj->ni", pu.innovation_precision[pos_inv], innovation)
             pos_step = np.einsum("nij,nj->ni", prior_pp[pos_inv], whitened)
         maha = np.einsum("ni,ni->n", innovation, whitened)
-        loglik = -0.5 * (maha + pu.innovation_logdet[pos_inv] + d * _LOG_2PI)
+        loglik = -0.5 * (maha + pu.innovation_logdet[pos_inv] + d * LOG_2PI)
         post_mean = np.empty_like(prior_mean)
         post_mean[:, :d] = prior_mean[:, :d] + pos_step
         post_mean[:, d:] = prior_mean[:, d:] + np.einsum(

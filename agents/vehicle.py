@@ -188,16 +188,10 @@ class VehicleStates:
     arc_m: FloatArray
     abnormal: BoolArray
 
-    FIELDS = (
-        "x_m",
-        "y_m",
-        "heading_rad",
-        "speed_mps",
-        "accel_mps2",
-        "steering_rad",
-        "arc_m",
-        "abnormal",
-    )
+    FIELDS = VehicleState._fields
+    """The state columns, in order: one home for the names (samples, traces and records)."""
+    KINEMATIC_FIELDS = VehicleState._fields[:-1]
+    """Every column but the ``abnormal`` label."""
 
     def state_of(self, index: int) -> VehicleState:
         """One vehicle's snapshot (index into the world's ``names``)."""

@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from channel.fading import RayleighFading, RicianFading
 from channel.link import Channel
 from channel.nist import snr_for_per_db
-from channel.path_loss import FriisPathLoss
+from channel.path_loss import SPEED_OF_LIGHT_MPS, FriisPathLoss
 from channel.rates import RATES
 from channel.reception import SinrReception, ThresholdReception, thermal_noise_dbm
 
@@ -42,7 +42,6 @@ RATE_MBPS = 6.0
 FRAME_BYTES = 74
 SIZES = (1, 10, 100, 1000)
 BLOCK_FRAMES = 64
-C_MPS = 299_792_458.0
 
 # Union-bound spectra (d, c_d) per (b, code rate), for the loop's NIST model.
 SPECTRUM_HALF = [
@@ -62,7 +61,7 @@ class LoopChannel:
     """The same pipeline, one receiver at a time, with the math module."""
 
     def __init__(self, sinr: bool, rician: bool) -> None:
-        lam = C_MPS / F_HZ
+        lam = SPEED_OF_LIGHT_MPS / F_HZ
         self.g1m_db = 20.0 * math.log10(lam / (4.0 * math.pi))
         self.los = math.sqrt(K / (K + 1.0))
         self.sigma = math.sqrt(0.5 / (K + 1.0))

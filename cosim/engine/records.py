@@ -8,10 +8,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.vehicle import VehicleState
+from agents.vehicle import VehicleState, VehicleStates
 
 OBSERVATION_COLUMNS = ("obs_x_m", "obs_y_m", "obs_steering_rad", "obs_power_w")
-STATE_COLUMNS = ("x_m", "y_m", "heading_rad", "speed_mps", "accel_mps2", "steering_rad", "arc_m")
+STATE_COLUMNS = VehicleStates.KINEMATIC_FIELDS
+"""The true state columns of ``samples.csv`` (one home: :class:`agents.vehicle.VehicleStates`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,7 +57,7 @@ class SampleRecorder:
                 sample.time_s,
                 sample.vehicle,
                 sample.index,
-                *state[:7],
+                *state[: len(STATE_COLUMNS)],
                 sample.abnormal,
                 *sample.observation.tolist(),
             )

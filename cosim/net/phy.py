@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from channel.path_loss import SPEED_OF_LIGHT_MPS
 from channel.rates import rate
 
 SLOT_S: float = 13e-6
@@ -21,8 +22,6 @@ SYMBOL_US: int = 8
 
 SERVICE_BITS: int = 16
 TAIL_BITS: int = 6
-
-SPEED_OF_LIGHT_MPS: float = 299_792_458.0
 
 
 def n_symbols(size_bytes: int, rate_mbps: float) -> int:
