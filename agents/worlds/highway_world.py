@@ -88,7 +88,7 @@ class HighwayWorldConfig:
     @property
     def count(self) -> int:
         """Number of vehicles, round(density × length)."""
-        return int(round(self.density_per_m * self.length_m))
+        return round(self.density_per_m * self.length_m)
 
 
 def highway_names(count: int) -> tuple[str, ...]:
