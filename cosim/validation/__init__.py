@@ -1,0 +1,1 @@
+"""Validation of cosim against published models and simulations (see docs/validation-*.md)."""
