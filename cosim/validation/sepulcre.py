@@ -60,7 +60,7 @@ class HighwayConfig:
 
     @classmethod
     def parse(cls, name: str) -> HighwayConfig:
-        """The configuration a reference name such as ``0.06vehm_6Mbps_10Hz_Pt23_190Bytes`` means."""
+        """The configuration a name such as ``0.06vehm_6Mbps_10Hz_Pt23_190Bytes`` means."""
         match = NAME.match(name)
         if match is None:
             raise ReferenceError(
