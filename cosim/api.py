@@ -6,18 +6,65 @@ from pathlib import Path
 
 import channel
 from cosim.awareness.models import ModelSet, cache_key, save_models, train_models
-from cosim.config.scenario import Scenario, load_scenario
+from cosim.config.scenario import Scenario, load_scenario, read_toml
+from cosim.errors import Problem, ScenarioError
 from cosim.run import RunResult, run_scenario
 
 __all__ = [
     "ModelSet",
     "RunResult",
     "Scenario",
+    "default_out_dir",
     "describe_channels",
+    "is_sweep_file",
     "load_scenario",
     "run",
     "train",
+    "validate_sweep",
 ]
+
+
+def default_out_dir(scenario: Scenario, seed: int | None = None) -> Path:
+    """``results/<scenario>/``, or ``results/<scenario>-seed<N>/`` when a seed was given."""
+    name = scenario.name if seed is None else f"{scenario.name}-seed{seed}"
+    return Path("results") / name
+
+
+def is_sweep_file(path: str | Path) -> bool:
+    """True when ``path`` is a sweep file: a ``[sweep]`` table and no ``[scenario]`` table.
+
+    A file that cannot be read or parsed is not a sweep file here: loading it as a scenario
+    reports the problem.
+    """
+    try:
+        table = read_toml(Path(path))
+    except ScenarioError:
+        return False
+    return "sweep" in table and "scenario" not in table
+
+
+def validate_sweep(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> str:
+    """Validate a sweep file and every scenario it expands to; return a one-line description.
+
+    Raises
+    ------
+    ScenarioError
+        Any problem of the sweep file or of an expanded scenario, or ``--set`` given (a sweep
+        file sets its keys in ``[fixed]``).
+    """
+    from cosim.sweep import expand, load_sweep
+
+    if overrides:
+        raise ScenarioError(
+            "--set",
+            [Problem("", "not applicable to a sweep file: put the keys in its [fixed] table")],
+        )
+    plan = expand(load_sweep(path))
+    n_config = len(plan.configurations)
+    return (
+        f"{path}: valid sweep ({plan.spec.name}: {n_config} configurations × "
+        f"{len(plan.spec.seeds)} seeds = {len(plan.runs)} runs, base {plan.spec.base.name})"
+    )
 
 
 def run(

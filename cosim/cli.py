@@ -29,26 +29,58 @@ def out_dir(text: str) -> Path:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every sub-command."""
+    """The argument parser of every sub-command.
+
+    ``-v`` is accepted before or after the sub-command (``cosim -v run …``, ``cosim run … -v``).
+    """
+    from cosim import __version__
+
     parser = argparse.ArgumentParser(
         prog="cosim", description="Co-simulation of connected vehicles, 802.11p and awareness."
     )
+    parser.add_argument("--version", action="version", version=f"cosim {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    # the sub-commands' own -v must not reset a -v given before them: default SUPPRESS
+    verbose = argparse.ArgumentParser(add_help=False)
+    verbose.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="log progress details",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    run = sub.add_parser("run", help="run a scenario and write its results")
+    run = sub.add_parser("run", help="run a scenario and write its results", parents=[verbose])
     run.add_argument("scenario", type=Path, help="scenario TOML file")
-    run.add_argument("--out", type=out_dir, help="results directory (default results/<name>/)")
+    run.add_argument(
+        "--out",
+        type=out_dir,
+        help="results directory (default results/<scenario>/, results/<scenario>-seed<N>/ "
+        "with --seed N)",
+    )
     run.add_argument("--seed", type=int, help="override scenario.seed")
     add_set_option(run)
     run.add_argument("--force", action="store_true", help="replace existing results in --out")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    validate = sub.add_parser("validate", help="check a scenario file without running it")
-    validate.add_argument("scenario", type=Path)
+    validate = sub.add_parser(
+        "validate",
+        help="check a scenario or sweep file without running it",
+        parents=[verbose],
+    )
+    validate.add_argument(
+        "scenario",
+        type=Path,
+        metavar="FILE",
+        help="scenario TOML file, or a sweep file (one with a [sweep] table: every expanded "
+        "scenario is checked)",
+    )
     add_set_option(validate)
 
-    train = sub.add_parser("train", help="learn every vehicle's DBN from a training scenario")
+    train = sub.add_parser(
+        "train", help="learn every vehicle's DBN from a training scenario", parents=[verbose]
+    )
     train.add_argument(
         "scenario", type=Path, help="training scenario TOML (e.g. perimeter monitoring)"
     )
@@ -56,7 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_set_option(train)
     train.add_argument("--force", action="store_true", help="replace existing models in --out")
 
-    sweep = sub.add_parser("sweep", help="run a grid of scenario overrides over seeds, aggregated")
+    sweep = sub.add_parser(
+        "sweep", help="run a grid of scenario overrides over seeds, aggregated", parents=[verbose]
+    )
     sweep.add_argument("sweep_file", type=Path, help="sweep TOML file")
     sweep.add_argument(
         "--out", type=out_dir, required=True, help="sweep directory (re-running resumes it)"
@@ -65,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--workers",
         type=int,
         default=None,
-        help="worker processes (default: all cores; 1 = serial)",
+        help="worker processes (default: all cores, at most one per run; 1 = serial)",
     )
     sweep.add_argument(
         "--dask",
@@ -75,7 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    sub.add_parser("channels", help="list the registered channel models and their parameters")
+    sub.add_parser(
+        "channels",
+        help="list the registered channel models and their parameters",
+        parents=[verbose],
+    )
     return parser
 
 
@@ -102,6 +140,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    # what a long step is doing (training, each finished sweep run) is shown without -v
+    logging.getLogger("cosim.progress").setLevel(logging.INFO)
     try:
         return dispatch(args)
     except ScenarioError as exc:
@@ -126,6 +166,9 @@ def dispatch(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.command == "sweep":
         return run_sweep_command(args)
+    if args.command == "validate" and api.is_sweep_file(args.scenario):
+        print(api.validate_sweep(args.scenario, args.overrides))
+        return EXIT_OK
     overrides = list(args.overrides)
     if getattr(args, "seed", None) is not None:
         overrides.append(f"scenario.seed={args.seed}")
@@ -137,7 +180,7 @@ def dispatch(args: argparse.Namespace) -> int:
     if args.command == "validate":
         print(f"{args.scenario}: valid ({scenario.name}, seed {scenario.scenario.seed})")
         return EXIT_OK
-    out = args.out if args.out is not None else Path("results") / scenario.name
+    out = args.out if args.out is not None else api.default_out_dir(scenario, args.seed)
     show_progress = not args.no_progress and sys.stderr.isatty()
     result = api.run(scenario, out, force=args.force, progress=show_progress)
     print(result.report())

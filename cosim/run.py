@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ from cosim.engine.kernel import Simulation
 from cosim.outputs.atomic import staged_directory
 from cosim.outputs.report import format_report
 from cosim.outputs.results import build_summary, write_run
+from cosim.progress import RunBar, run_in_chunks
 
 logger = logging.getLogger(__name__)
 
@@ -58,15 +58,14 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
     if not progress:
         sim.run()
         return done
-    from tqdm import tqdm
-
-    duration_s = scenario.scenario.duration_s
-    with tqdm(total=duration_s, unit="sim s", file=sys.stderr, desc=scenario.name) as bar:
-
-        def advance(now_s: float) -> None:
-            bar.update(now_s - bar.n)
-
-        sim.run(progress=advance)
+    # the bar moves by wall time (a chunk of about half a second each), not by 1 % of the run
+    bar = RunBar(scenario.name, scenario.scenario.duration_s)
+    try:
+        run_in_chunks(
+            lambda until_s: sim.run(until_s=until_s), 0.0, scenario.scenario.duration_s, bar
+        )
+    finally:
+        bar.close()
     return done
 
 

@@ -35,6 +35,7 @@ from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import vehicle_names
 from cosim.errors import ModelFileError, TrainingError
 from cosim.outputs.atomic import atomic_write_text, staged_directory
+from cosim.progress import activity
 
 logger = logging.getLogger(__name__)
 
@@ -215,8 +216,9 @@ def obtain_models(scenario: Scenario) -> ModelSet:
             logger.info("using cached models %s", cached)
             models = load_models(cached, origin="cache")
         else:
-            logger.info("no cached models for %s: training", training.source)
-            models = train_models(training, awareness)
+            name = Path(training.source).name
+            with activity(f"training the awareness models from {name} (once, then cached)"):
+                models = train_models(training, awareness)
             try:
                 save_models(models, cached, key=key, keep_existing=True)
             except OSError as exc:

@@ -1,4 +1,8 @@
-"""Progress of a sweep: a tqdm bar (runs done / total, ETA) on a terminal, ``logging`` otherwise."""
+"""Progress of a sweep: a tqdm bar (runs done / total, ETA) on a terminal, a log line otherwise.
+
+The log lines go to ``cosim.progress.sweep``, which the ``cosim`` command shows without ``-v``
+(see :mod:`cosim.progress`): one line per finished run, with the remaining time estimated.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +12,9 @@ import time
 from types import TracebackType
 from typing import Any
 
-logger = logging.getLogger("cosim.sweep")
+from cosim.progress import duration_text
+
+logger = logging.getLogger("cosim.progress.sweep")
 
 
 class SweepProgress:
@@ -55,11 +61,12 @@ class SweepProgress:
             self._bar.update(1)
             self._bar.set_postfix_str(name[:40], refresh=False)
         else:
+            eta_s = self.eta_s()
             logger.info(
-                "run %d/%d %s %s (ETA %.0f s)",
+                "run %d/%d %s: %s (%s)",
                 self.done,
                 self.total,
                 name,
                 "done" if ok else "FAILED",
-                self.eta_s(),
+                "all done" if self.done == self.total else f"about {duration_text(eta_s)} left",
             )
