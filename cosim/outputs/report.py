@@ -17,9 +17,13 @@ def format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
+NONE = "—"
+"""Printed for a value that does not exist (nothing received, one class only)."""
+
+
 def ms(value: float | None) -> str:
     """Seconds as milliseconds text, or a dash."""
-    return "-" if value is None else f"{value * 1e3:.3f}"
+    return NONE if value is None else f"{value * 1e3:.3f}"
 
 
 def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
@@ -38,12 +42,21 @@ def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
                 ms(delay.get("max")),
             ]
         )
-    header = ["link", "sent", "received", "loss ratio", "delay mean ms", "p99 ms", "max ms"]
+    header = [
+        "link",
+        "frames sent",
+        "received",
+        "packet loss ratio",
+        "delay mean (ms)",
+        "delay p99 (ms)",
+        "delay max (ms)",
+    ]
     title = (
         f"{summary['scenario']} (seed {summary['seed']}): {summary['duration_s']:g} s simulated "
         f"in {wall_s:.2f} s wall"
     )
     text = f"{title}\n{format_table(header, rows)}"
+    text += "\ndelay: from a frame's creation to its reception, over the frames received"
     if "detection" in summary:
         text += "\n\n" + format_detection(summary["detection"])
     return text
@@ -51,22 +64,49 @@ def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
 
 def number(value: float | None, digits: int = 4) -> str:
     """A number with ``digits`` decimals, or a dash."""
-    return "-" if value is None else f"{value:.{digits}f}"
+    return NONE if value is None else f"{value:.{digits}f}"
+
+
+def detection_delay(pair: Mapping[str, Any]) -> str:
+    """The detection delay (s), or why there is none."""
+    delay = pair.get("detection_delay_s")
+    if delay is not None:
+        return f"{delay:.2f}"
+    if pair.get("abnormal_from_s") is None:
+        return f"{NONE}, run ended before the event"
+    return f"{NONE}, θ never reached the threshold"
 
 
 def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
-    """Detection quality per (observer, observed) pair as a table."""
+    """Detection quality per (observer, observed) pair as a table, with a key to its columns."""
     rows = [
         [
             str(d["observer"]),
             str(d["observed"]),
             number(d["auc"]),
             number(d["acc"]),
-            number(d["detection_delay_s"], 2),
+            detection_delay(d),
             number(d["mean_theta_normal"], 3),
             number(d["evidence_ratio"], 4),
         ]
         for d in detection
     ]
-    header = ["observer", "observed", "AUC", "ACC", "delay s", "mean θ normal", "evidence"]
-    return format_table(header, rows)
+    header = [
+        "observer",
+        "observed",
+        "AUC",
+        "ACC",
+        "detection delay (s)",
+        "mean θ while normal",
+        "evidence ratio",
+    ]
+    threshold = next((d["threshold"] for d in detection if "threshold" in d), None)
+    at = f" θ ≥ {threshold:g}" if threshold is not None else " the threshold"
+    key = [
+        "AUC: area under the ROC curve of θ against the observed vehicle's ground truth;",
+        f"ACC: share of samples classified right by{at};",
+        f"detection delay: from the abnormality's onset to the observer's first{at};",
+        "evidence ratio: share of the observed vehicle's samples the observer computed θ for",
+        "  (own sample, or its frame arrived); for the others it held its last θ.",
+    ]
+    return format_table(header, rows) + "\n" + "\n".join(key)
