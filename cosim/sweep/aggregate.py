@@ -1,29 +1,39 @@
 """Aggregate a sweep: per-run metrics from ``summary.json``, mean and 95 % CI over seeds.
 
-The confidence interval of a mean over ``n`` seeds is Student's t:
-``mean ± t_{0.975, n-1} · s / √n`` with ``s`` the sample standard deviation (``ddof = 1``).
-With ``n = 1`` no spread is estimable: the half-width is NaN (an empty cell in the CSV, "n/a"
-in Markdown), never zero. Missing metrics (awareness off, a pair with one class only, a vehicle
-that never crossed the threshold) are left out of ``n``.
+The intervals are those of :mod:`cosim.sweep.intervals` (Student's t on the logit scale for
+proportions, clipped at 0 for delays). With ``n = 1`` no spread is estimable: the bounds are
+NaN (an empty cell in the CSV, "n/a" in Markdown), never the mean. Missing metrics (awareness
+off, a pair with one class only, a vehicle that never crossed the threshold) are left out of
+``n``; fewer than five seeds log a warning.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from scipy import stats
-
 from cosim.errors import CosimError
 from cosim.sweep.expand import Configuration, PlannedRun, SweepPlan
+from cosim.sweep.intervals import CONFIDENCE, Interval, few_seeds_note, mean_ci, metric_ci
 from cosim.sweep.task import SUMMARY
 
-CONFIDENCE = 0.95
+__all__ = [
+    "CONFIDENCE",
+    "METRICS",
+    "ConfigStats",
+    "Interval",
+    "MissingRunError",
+    "aggregate",
+    "mean_ci",
+    "read_summary",
+    "run_metrics",
+]
+logger = logging.getLogger(__name__)
 METRICS = (
     "packet_loss_ratio",
     "delay_mean_s",
@@ -36,57 +46,6 @@ METRICS = (
 
 class MissingRunError(CosimError):
     """A run the plan lists has no ``summary.json`` (the sweep is incomplete)."""
-
-
-@dataclass(frozen=True)
-class Interval:
-    """Mean over seeds and the half-width of its confidence interval.
-
-    Attributes
-    ----------
-    mean : float
-        NaN when no seed has the metric.
-    half_width : float
-        ``t_{(1+c)/2, n-1} s/√n``; NaN for ``n < 2``.
-    n : int
-        Seeds that have the metric.
-    """
-
-    mean: float
-    half_width: float
-    n: int
-
-    @property
-    def low(self) -> float:
-        """Lower end of the interval."""
-        return self.mean - self.half_width
-
-    @property
-    def high(self) -> float:
-        """Upper end of the interval."""
-        return self.mean + self.half_width
-
-
-def mean_ci(values: Sequence[float], confidence: float = CONFIDENCE) -> Interval:
-    """Mean and Student-t confidence half-width of the finite ``values``.
-
-    Parameters
-    ----------
-    values : sequence of float, shape (n,)
-        One value per seed; NaN entries are ignored.
-    confidence : float
-        Two-sided confidence level in (0, 1).
-    """
-    data = np.asarray(values, dtype=float)
-    data = data[np.isfinite(data)]
-    n = int(data.size)
-    if n == 0:
-        return Interval(math.nan, math.nan, 0)
-    mean = float(data.mean())
-    if n == 1:
-        return Interval(mean, math.nan, 1)
-    t = float(stats.t.ppf(0.5 + confidence / 2.0, df=n - 1))
-    return Interval(mean, t * float(data.std(ddof=1)) / math.sqrt(n), n)
 
 
 def as_float(value: Any) -> float:
@@ -149,6 +108,9 @@ def aggregate(plan: SweepPlan, runs_dir: Path) -> list[ConfigStats]:
             run_metrics(read_summary(runs_dir / run.dir_name), spec.observer, spec.observed)
             for run in by_config.get(config.label, [])
         ]
-        metrics = {m: mean_ci([row[m] for row in rows]) for m in METRICS}
+        metrics = {m: metric_ci(m, [row[m] for row in rows]) for m in METRICS}
         out.append(ConfigStats(config, metrics))
+    note = few_seeds_note(len(spec.seeds))
+    if note:
+        logger.warning("%s: %s; use [sweep] seeds ≥ 5 for tables to quote", spec.name, note)
     return out

@@ -1,7 +1,8 @@
 """Write the aggregated sweep as CSV and Markdown, generic and laid out like the paper's tables.
 
 Generic: ``aggregate.csv`` / ``aggregate.md``, one row per configuration, every metric as mean,
-95 % half-width and n. Paper layout (when the grid has a ``channel.k_factor`` axis):
+95 % interval (``_low``, ``_high``; ``_ci95`` is half its width) and n. Paper layout (when the
+grid has a ``channel.k_factor`` axis):
 ``table_roc_<rate>mbps.csv`` (rows: references, then K descending; columns AUC, ACC) per data
 rate, ``table_loss.csv`` (rows K descending; one column per data rate) and ``tables.md`` with all
 of them.
@@ -20,19 +21,34 @@ from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.tables import write_csv
 from cosim.sweep.aggregate import METRICS, ConfigStats, Interval
 from cosim.sweep.expand import format_value
+from cosim.sweep.intervals import few_seeds_note
 
 K_AXIS = "channel.k_factor"
 RATE_AXIS = "radio.data_rate_mbps"
 
 
+INTERVALS = (
+    "Mean over seeds [95 % interval: Student t on the logit scale for loss ratio, AUC and ACC, "
+    "clipped at 0 for delays; see cosim/sweep/intervals.py]"
+)
+
+
 def cell(interval: Interval, digits: int = 4, scale: float = 1.0) -> str:
-    """Markdown text ``mean ± half-width`` (``n/a`` where undefined)."""
+    """Markdown text ``mean [low, high]`` (``n/a`` where undefined)."""
     if math.isnan(interval.mean):
         return "n/a"
     mean = f"{interval.mean * scale:.{digits}f}"
-    if math.isnan(interval.half_width):
-        return f"{mean} ± n/a"
-    return f"{mean} ± {interval.half_width * scale:.{digits}f}"
+    if math.isnan(interval.low):
+        return f"{mean} [n/a]"
+    return f"{mean} [{interval.low * scale:.{digits}f}, {interval.high * scale:.{digits}f}]"
+
+
+def heading(title: str, stats: Sequence[ConfigStats], pair: str) -> str:
+    """A table file's title, what its cells mean, and a warning for fewer than 5 seeds."""
+    n = max((i.n for s in stats for i in s.metrics.values()), default=0)
+    note = few_seeds_note(n)
+    warning = f"\n\n**Warning: {note}.**" if note else ""
+    return f"# {title}\n\n{INTERVALS}; {pair}.{warning}\n"
 
 
 def markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -55,12 +71,14 @@ def generic_columns(stats: Sequence[ConfigStats], axes: Sequence[str]) -> dict[s
     for metric in METRICS:
         columns[f"{metric}_mean"] = np.asarray([s.metrics[metric].mean for s in stats])
         columns[f"{metric}_ci95"] = np.asarray([s.metrics[metric].half_width for s in stats])
+        columns[f"{metric}_low"] = np.asarray([s.metrics[metric].low for s in stats])
+        columns[f"{metric}_high"] = np.asarray([s.metrics[metric].high for s in stats])
         columns[f"{metric}_n"] = np.asarray([s.metrics[metric].n for s in stats], dtype=np.int64)
     return columns
 
 
 def generic_markdown(stats: Sequence[ConfigStats]) -> str:
-    """Every configuration and metric, mean ± 95 % half-width (delays in ms)."""
+    """Every configuration and metric, mean [95 % interval] (delays in ms)."""
     header = [
         "configuration",
         "loss ratio",
@@ -155,7 +173,7 @@ def write_paper_tables(stats: Sequence[ConfigStats], out_dir: Path, pair: str) -
     """The paper-layout CSVs; returns them and writes ``tables.md``."""
     written: list[Path] = []
     rates = rates_of(stats)
-    parts = [f"# Sweep tables\n\nMean ± 95 % CI half-width over seeds (Student t); {pair}.\n"]
+    parts = [heading("Sweep tables", stats, pair)]
     for rate in rates:
         rows = roc_rows(stats, rate)
         name = "table_roc.csv" if rate is None else f"table_roc_{as_number(rate):g}mbps.csv"
@@ -163,8 +181,12 @@ def write_paper_tables(stats: Sequence[ConfigStats], out_dir: Path, pair: str) -
             "row": np.asarray([r for r, _ in rows], dtype=object),
             "auc_mean": np.asarray([s.metrics["auc"].mean for _, s in rows]),
             "auc_ci95": np.asarray([s.metrics["auc"].half_width for _, s in rows]),
+            "auc_low": np.asarray([s.metrics["auc"].low for _, s in rows]),
+            "auc_high": np.asarray([s.metrics["auc"].high for _, s in rows]),
             "acc_mean": np.asarray([s.metrics["acc"].mean for _, s in rows]),
             "acc_ci95": np.asarray([s.metrics["acc"].half_width for _, s in rows]),
+            "acc_low": np.asarray([s.metrics["acc"].low for _, s in rows]),
+            "acc_high": np.asarray([s.metrics["acc"].high for _, s in rows]),
             "n": np.asarray([s.metrics["auc"].n for _, s in rows], dtype=np.int64),
         }
         write_csv(out_dir / name, columns)
@@ -182,6 +204,8 @@ def write_paper_tables(stats: Sequence[ConfigStats], out_dir: Path, pair: str) -
         tag = "" if rate is None else f"_{as_number(rate):g}mbps"
         columns[f"loss{tag}_mean"] = np.asarray([v[j].mean for _, v in loss])
         columns[f"loss{tag}_ci95"] = np.asarray([v[j].half_width for _, v in loss])
+        columns[f"loss{tag}_low"] = np.asarray([v[j].low for _, v in loss])
+        columns[f"loss{tag}_high"] = np.asarray([v[j].high for _, v in loss])
     write_csv(out_dir / "table_loss.csv", columns)
     written.append(out_dir / "table_loss.csv")
     parts.append("\n## Packet loss ratio\n\n")
@@ -201,7 +225,7 @@ def write_tables(
 ) -> list[Path]:
     """Write every table of a sweep into ``out_dir``; returns the files written."""
     write_csv(out_dir / "aggregate.csv", generic_columns(stats, axes))
-    head = f"# Sweep aggregate\n\nMean ± 95 % CI half-width over seeds (Student t); {pair}.\n\n"
+    head = heading("Sweep aggregate", stats, pair) + "\n"
     atomic_write_text(out_dir / "aggregate.md", head + generic_markdown(stats))
     written = [out_dir / "aggregate.csv", out_dir / "aggregate.md"]
     if K_AXIS in axes:
