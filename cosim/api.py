@@ -7,7 +7,7 @@ from pathlib import Path
 import channel
 from cosim.awareness.models import ModelSet, cache_key, save_models, train_models
 from cosim.config.scenario import Scenario, load_scenario, read_toml
-from cosim.errors import Problem, ScenarioError
+from cosim.errors import ScenarioError
 from cosim.run import RunResult, run_scenario
 
 __all__ = [
@@ -46,24 +46,21 @@ def is_sweep_file(path: str | Path) -> bool:
 def validate_sweep(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> str:
     """Validate a sweep file and every scenario it expands to; return a one-line description.
 
+    ``overrides`` assign the sweep file's own keys (``sweep.seeds=1``,
+    ``fixed.scenario.duration_s=10``).
+
     Raises
     ------
     ScenarioError
-        Any problem of the sweep file or of an expanded scenario, or ``--set`` given (a sweep
-        file sets its keys in ``[fixed]``).
+        Any problem of the sweep file, of an override or of an expanded scenario.
     """
     from cosim.sweep import expand, load_sweep
 
-    if overrides:
-        raise ScenarioError(
-            "--set",
-            [Problem("", "not applicable to a sweep file: put the keys in its [fixed] table")],
-        )
-    plan = expand(load_sweep(path))
-    n_config = len(plan.configurations)
+    plan = expand(load_sweep(path, overrides))
+    n_config, n_seeds = len(plan.configurations), len(plan.spec.seeds)
     return (
-        f"{path}: valid sweep ({plan.spec.name}: {n_config} configurations × "
-        f"{len(plan.spec.seeds)} seeds = {len(plan.runs)} runs, base {plan.spec.base.name})"
+        f"{path}: valid sweep ({plan.spec.name}: {n_config} configurations × {n_seeds} "
+        f"seed{'s' if n_seeds != 1 else ''} = {len(plan.runs)} runs, base {plan.spec.base.name})"
     )
 
 

@@ -76,7 +76,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="scenario TOML file, or a sweep file (one with a [sweep] table: every expanded "
         "scenario is checked)",
     )
-    add_set_option(validate)
+    validate.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a key of FILE (of the scenario, or of the sweep file: "
+        "fixed.scenario.duration_s=10) (repeatable)",
+    )
 
     train = sub.add_parser(
         "train", help="learn every vehicle's DBN from a training scenario", parents=[verbose]
@@ -108,6 +116,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="a Dask scheduler tcp://host:8786, or 'local' for a LocalCluster of --workers",
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a key of the sweep file, e.g. --set sweep.seeds=1 or "
+        "--set fixed.scenario.duration_s=10 (repeatable)",
+    )
 
     sub.add_parser(
         "channels",
@@ -200,6 +217,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
             workers=args.workers,
             dask_address=args.dask,
             progress=not args.no_progress and sys.stderr.isatty(),
+            overrides=args.overrides,
         )
     except SweepIncompleteError as exc:
         print(f"error: {exc}", file=sys.stderr)

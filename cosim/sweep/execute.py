@@ -20,7 +20,7 @@ import json
 import logging
 import shutil
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -292,6 +292,7 @@ def run_sweep(
     workers: int | None = None,
     dask_address: str | None = None,
     progress: bool = False,
+    overrides: Sequence[str] = (),
 ) -> SweepResult:
     """Run the sweep file ``path`` into ``out_dir``; finished runs are kept, not redone.
 
@@ -308,6 +309,9 @@ def run_sweep(
         ``"tcp://host:8786"`` for a running Dask scheduler, ``"local"`` for a ``LocalCluster``.
     progress : bool
         Draw a progress bar (else progress goes to ``logging`` at INFO).
+    overrides : sequence of str
+        ``"dotted.key=value"`` assignments to the sweep file's keys (see
+        :func:`~cosim.sweep.spec.load_sweep`).
 
     Raises
     ------
@@ -322,6 +326,6 @@ def run_sweep(
     ModelFileError
         The awareness models could not be obtained.
     """
-    plan = expand(load_sweep(path))
+    plan = expand(load_sweep(path, overrides))
     executor = make_executor(workers, dask_address)
     return run_plan(plan, out_dir, executor, progress=progress)

@@ -27,11 +27,12 @@ every expanded scenario is validated (:mod:`cosim.sweep.expand`).
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from cosim.config.overrides import apply_overrides
 from cosim.config.scenario import read_toml
 from cosim.config.schema import unknown_key
 from cosim.errors import Problem, ScenarioError
@@ -249,8 +250,11 @@ def validate_sweep_table(table: Mapping[str, Any], path: Path) -> SweepSpec:
     )
 
 
-def load_sweep(path: str | Path) -> SweepSpec:
+def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> SweepSpec:
     """Read and validate a sweep file (not yet the scenarios it expands to).
+
+    ``overrides`` are ``"dotted.key=value"`` assignments to the sweep file's own keys, applied
+    before validation (``sweep.seeds=1``, ``fixed.scenario.duration_s=10``).
 
     Raises
     ------
@@ -258,4 +262,4 @@ def load_sweep(path: str | Path) -> SweepSpec:
         The file is missing, not TOML, or has unknown keys, an empty grid axis or bad seeds.
     """
     path = Path(path)
-    return validate_sweep_table(read_toml(path), path)
+    return validate_sweep_table(apply_overrides(read_toml(path), overrides), path)
