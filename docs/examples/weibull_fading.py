@@ -8,11 +8,15 @@ Weibull fading fits measured vehicle-to-vehicle channels whose fades are deeper 
 
 with ``E[ζ²] = Γ(1 + 4/β) / Γ(1 + 2/β)²`` and outage ``P(ζ < g) = 1 − exp(−(g Γ(1 + 2/β))^(β/2))``.
 β = 2 is Rayleigh. To use it, put this directory on ``sys.path`` (or ship the file in your own
-package) and name it in a scenario::
+package) and name it in a scenario's ``[channel]`` table, its parameters flat beside it::
 
-    [channel.fading]
-    model = "weibull_fading:WeibullFading"
+    [channel]
+    path_loss = "friis"
+    fading = "weibull_fading:WeibullFading"
     shape = 1.6
+    reception = "threshold"
+
+(``tests/cosim/test_example_docstrings.py`` checks that this table is accepted.)
 """
 
 from __future__ import annotations
