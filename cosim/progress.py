@@ -156,7 +156,8 @@ class RunBar:
         if total_s > self.long_s:
             self._bar.write(
                 f"{self.name}: {self.duration_s:g} s simulated will take about "
-                f"{duration_text(total_s)} of wall time at the pace so far"
+                f"{duration_text(total_s)} of wall time at the pace so far",
+                file=sys.stderr,
             )
 
     def close(self) -> None:
