@@ -54,7 +54,8 @@ def validate_sweep(path: str | Path, overrides: list[str] | tuple[str, ...] = ()
     ScenarioError
         Any problem of the sweep file, of an override or of an expanded scenario.
     """
-    from cosim.sweep import expand, load_sweep
+    from cosim.sweep.expand import expand
+    from cosim.sweep.spec import load_sweep
 
     plan = expand(load_sweep(path, overrides))
     n_config, n_seeds = len(plan.configurations), len(plan.spec.seeds)

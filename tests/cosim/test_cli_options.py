@@ -139,3 +139,11 @@ def test_run_bar_prints_an_early_estimate_for_long_runs(capsys: pytest.CaptureFi
     short(5.0, 3.5)
     short.close()
     assert "will take" not in capsys.readouterr().err
+
+
+def test_running_in_wall_time_chunks_changes_no_result(tmp_path: Path) -> None:
+    scenario = api.load_scenario(PARKED, ["scenario.duration_s=5"])
+    api.run(scenario, tmp_path / "plain", plots=False)
+    api.run(scenario, tmp_path / "bar", plots=False, progress=True)
+    for name in ("summary.json", "frames.csv", "transmissions.csv", "samples.csv"):
+        assert (tmp_path / "plain" / name).read_bytes() == (tmp_path / "bar" / name).read_bytes()
