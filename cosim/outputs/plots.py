@@ -38,8 +38,13 @@ STYLES = (
 )
 
 
-def style(k: int) -> dict[str, Any]:
-    """Line style of the ``k``-th curve of a figure (cycles after four)."""
+def style(k: int, of: int = 2) -> dict[str, Any]:
+    """Line style of the ``k``-th of ``of`` curves of a figure (cycles after four).
+
+    A figure's only curve is drawn plain (nothing to stay visible under).
+    """
+    if of == 1:
+        return {"lw": 1.2, "ls": "-", "alpha": 1.0}
     return dict(STYLES[k % len(STYLES)])
 
 
@@ -133,7 +138,7 @@ def communication_figures(
     fig, ax = plt.subplots(figsize=(10, 3))
     for k, (s, r) in enumerate(symmetric):
         rows = links[(s, r)]
-        ax.plot(t[rows], dist[rows], **style(k), label=f"{names[s]}–{names[r]}")
+        ax.plot(t[rows], dist[rows], **style(k, len(symmetric)), label=f"{names[s]}–{names[r]}")
     finish(ax, "distance (m)", "Distance between vehicles vs time", bool(links))
     ax.set_ylim(bottom=0)
     figures["distance.png"] = fig
@@ -145,7 +150,7 @@ def communication_figures(
         order = np.argsort(t[ok])
         delay_ms = (rx[ok] - created[ok])[order] * 1e3
         top_ms = max(top_ms, float(delay_ms.max(initial=0.0)))
-        ax.plot(t[ok][order], delay_ms, **style(k), label=f"{names[s]} → {names[r]}")
+        ax.plot(t[ok][order], delay_ms, **style(k, len(links)), label=f"{names[s]} → {names[r]}")
     finish(ax, "delay (ms)", "Delay from frame creation to reception vs time", bool(links))
     ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     ax.set_ylim(0, 1.3 * top_ms if top_ms > 0 else 1.0)
