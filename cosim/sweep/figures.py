@@ -10,6 +10,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from cosim.outputs.plots import save_figure, style
 from cosim.sweep.aggregate import ConfigStats
@@ -69,7 +70,16 @@ def plot_roc_curves(
 def plot_metric_vs_k(
     stats: Sequence[ConfigStats], metric: str, ylabel: str, out: Path, name: str, title: str
 ) -> Path:
-    """``name``: ``metric`` vs K per data rate with 95 % interval bars; references dashed.
+    """Write ``out / name`` (see :func:`metric_vs_k_figure`); return its path."""
+    path = out / name
+    save_figure(metric_vs_k_figure(stats, metric, ylabel, title), path)
+    return path
+
+
+def metric_vs_k_figure(
+    stats: Sequence[ConfigStats], metric: str, ylabel: str, title: str
+) -> Figure:
+    """``metric`` vs K per data rate with 95 % interval bars; references as horizontal lines.
 
     The bars are the intervals of :mod:`cosim.sweep.intervals` (asymmetric for proportions,
     inside [0, 1]); the title warns when they rest on fewer than five seeds.
@@ -122,9 +132,7 @@ def plot_metric_vs_k(
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
-    path = out / name
-    save_figure(fig, path)
-    return path
+    return fig
 
 
 def write_figures(
