@@ -84,7 +84,8 @@ def run(
     force : bool
         Replace existing results.
     progress : bool
-        Show a progress bar (on a terminal).
+        Show progress: a bar on a terminal; otherwise, for a long run, an early estimate of its
+        length and a line per quarter (``cosim.progress.run`` log lines).
     plots : bool
         Draw the PNG figures (sweeps skip them: the tables and CSVs hold the numbers).
     """

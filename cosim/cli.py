@@ -62,7 +62,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="override scenario.seed")
     add_set_option(run)
     run.add_argument("--force", action="store_true", help="replace existing results in --out")
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (or, off a terminal, progress lines)",
+    )
 
     validate = sub.add_parser(
         "validate",
@@ -198,8 +202,7 @@ def dispatch(args: argparse.Namespace) -> int:
         print(f"{args.scenario}: valid ({scenario.name}, seed {scenario.scenario.seed})")
         return EXIT_OK
     out = args.out if args.out is not None else api.default_out_dir(scenario, args.seed)
-    show_progress = not args.no_progress and sys.stderr.isatty()
-    result = api.run(scenario, out, force=args.force, progress=show_progress)
+    result = api.run(scenario, out, force=args.force, progress=not args.no_progress)
     print(result.report())
     print(f"results written to {out}")
     return EXIT_OK

@@ -113,6 +113,60 @@ def run_in_chunks(
         step_s *= min(4.0, max(0.25, factor))
 
 
+class RunLog:
+    """Progress of one run off a terminal: an early estimate of its length, then every quarter.
+
+    Log lines on ``cosim.progress.run`` (shown by the ``cosim`` command without ``-v``).
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    duration_s : float
+        Simulated seconds of the run.
+    estimate_after_s : float
+        Wall time after which the estimate is logged once (s), if the run looks long.
+    long_s : float
+        Only a run estimated to take more wall time than this (s) logs anything.
+    """
+
+    def __init__(
+        self, name: str, duration_s: float, *, estimate_after_s: float = 3.0, long_s: float = 30.0
+    ) -> None:
+        self.name = name
+        self.duration_s = duration_s
+        self.estimate_after_s = estimate_after_s
+        self.long_s = long_s
+        self.long: bool | None = None
+        self.quarter = 0
+        self._log = logging.getLogger("cosim.progress.run")
+
+    def __call__(self, now_s: float, wall_s: float) -> None:
+        """Log the estimate once it is known, then each quarter of the run reached."""
+        if self.long is None:
+            if wall_s < self.estimate_after_s or now_s <= 0:
+                return
+            total_s = wall_s * self.duration_s / now_s
+            self.long = total_s > self.long_s
+            if self.long:
+                self._log.info(
+                    "%s: %g s simulated will take about %s of wall time at the pace so far",
+                    self.name,
+                    self.duration_s,
+                    duration_text(total_s),
+                )
+        quarter = int(4 * now_s / self.duration_s) if self.duration_s > 0 else 4
+        if self.long and quarter > self.quarter:
+            self.quarter = quarter
+            if quarter < 4:
+                self._log.info(
+                    "%s: %d %% simulated after %s", self.name, 25 * quarter, duration_text(wall_s)
+                )
+
+    def close(self) -> None:
+        """Nothing to finish (the run's end is reported by its caller)."""
+
+
 class RunBar:
     """The progress bar of one run, in simulated seconds, with an early estimate of its length.
 

@@ -16,7 +16,7 @@ from cosim.engine.kernel import Simulation
 from cosim.outputs.atomic import staged_directory
 from cosim.outputs.report import format_report
 from cosim.outputs.results import build_summary, write_run
-from cosim.progress import RunBar, run_in_chunks
+from cosim.progress import RunBar, RunLog, bars_wanted, run_in_chunks
 
 logger = logging.getLogger(__name__)
 
@@ -60,8 +60,10 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
     if not progress:
         sim.run()
         return done
-    # the bar moves by wall time (a chunk of about half a second each), not by 1 % of the run
-    bar = RunBar(scenario.name, scenario.scenario.duration_s)
+    # the bar moves by wall time (a chunk of about half a second each), not by 1 % of the run;
+    # off a terminal a long run logs an early estimate of its length and its quarters instead
+    reporter = RunBar if bars_wanted() else RunLog
+    bar = reporter(scenario.name, scenario.scenario.duration_s)
     try:
         run_in_chunks(
             lambda until_s: sim.run(until_s=until_s), 0.0, scenario.scenario.duration_s, bar

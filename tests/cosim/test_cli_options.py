@@ -11,7 +11,7 @@ import pytest
 
 from cosim import __version__, api
 from cosim.cli import build_parser, main
-from cosim.progress import RunBar, activity, run_in_chunks
+from cosim.progress import RunBar, RunLog, activity, run_in_chunks
 from cosim.sweep.progress import SweepProgress
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -147,3 +147,21 @@ def test_running_in_wall_time_chunks_changes_no_result(tmp_path: Path) -> None:
     api.run(scenario, tmp_path / "bar", plots=False, progress=True)
     for name in ("summary.json", "frames.csv", "transmissions.csv", "samples.csv"):
         assert (tmp_path / "plain" / name).read_bytes() == (tmp_path / "bar" / name).read_bytes()
+
+
+def test_run_log_estimates_a_long_run_early_then_logs_its_quarters(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    with caplog.at_level(logging.INFO, logger="cosim.progress"):
+        log = RunLog("day", 86_400.0)
+        for now_s, wall_s in ((100.0, 1.0), (200.0, 4.0), (30_000.0, 600.0), (70_000.0, 1400.0)):
+            log(now_s, wall_s)
+        quiet = RunLog("short", 10.0)
+        for now_s, wall_s in ((5.0, 3.5), (10.0, 7.0)):
+            quiet(now_s, wall_s)
+    lines = [r.getMessage() for r in caplog.records if r.name == "cosim.progress.run"]
+    assert lines == [
+        "day: 86400 s simulated will take about 28.8 min of wall time at the pace so far",
+        "day: 25 % simulated after 10.0 min",
+        "day: 75 % simulated after 23.3 min",
+    ]
