@@ -29,7 +29,8 @@ RATE_AXIS = "radio.data_rate_mbps"
 
 INTERVALS = (
     "Mean over seeds [95 % interval: Student t on the logit scale for loss ratio, AUC and ACC, "
-    "clipped at 0 for delays; see cosim/sweep/intervals.py]"
+    "clipped at 0 for delays; see cosim/sweep/intervals.py]; † marks a mean outside its "
+    "interval (seeds so skewed that the logit-scale centre is far from the plain mean)"
 )
 
 
@@ -40,7 +41,8 @@ def cell(interval: Interval, digits: int = 4, scale: float = 1.0) -> str:
     mean = f"{interval.mean * scale:.{digits}f}"
     if math.isnan(interval.low):
         return f"{mean} [n/a]"
-    return f"{mean} [{interval.low * scale:.{digits}f}, {interval.high * scale:.{digits}f}]"
+    mark = "" if interval.low <= interval.mean <= interval.high else "†"
+    return f"{mean}{mark} [{interval.low * scale:.{digits}f}, {interval.high * scale:.{digits}f}]"
 
 
 def heading(title: str, stats: Sequence[ConfigStats], pair: str) -> str:

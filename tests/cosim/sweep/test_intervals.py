@@ -97,3 +97,12 @@ def test_table_cells_show_the_bounds_the_figures_draw() -> None:
     assert cell(ci) == f"{ci.mean:.4f} [{ci.low:.4f}, {ci.high:.4f}]"
     assert cell(logit_ci([0.3])) == "0.3000 [n/a]"
     assert cell(logit_ci([])) == "n/a"
+
+
+def test_a_mean_outside_its_logit_interval_is_marked() -> None:
+    from cosim.sweep.tables import cell
+
+    skewed = logit_ci([0.01] * 19 + [0.9])
+    assert not skewed.low <= skewed.mean <= skewed.high
+    assert cell(skewed).startswith(f"{skewed.mean:.4f}† [")
+    assert "†" not in cell(logit_ci([0.2, 0.25, 0.3]))
