@@ -25,21 +25,47 @@ BoolArray = NDArray[np.bool_]
 
 
 class LossCause(enum.IntEnum):
-    """Why a frame was not decoded at a receiver (``NONE`` when it was)."""
+    """Why a frame was not decoded at a receiver (``NONE`` when it was).
+
+    The names follow Sepulcre et al., "Analytical Models of the Performance of IEEE 802.11p
+    Vehicle to Vehicle Communications", IEEE TVT 71(1), 2022, whose errors are applied in the
+    order SEN, RXB, PRO, COL; ``HALF_DUPLEX`` (the receiver was transmitting) is reported
+    separately, after SEN and before RXB (see :data:`LOSS_PRECEDENCE`). The numeric values are
+    those of version 1 of this enum; the version-1 names remain as aliases for plug-ins written
+    against it (``BELOW_SENSITIVITY`` is ``SEN``, ``INTERFERENCE`` is ``COL``, ``BIT_ERRORS`` is
+    ``PRO``, ``NOT_SYNCHRONISED`` is ``RXB``), and :func:`channel.reception.as_reception_model`
+    maps the causes such a plug-in returns to their version-2 meaning.
+    """
 
     NONE = 0
-    BELOW_SENSITIVITY = 1
-    """Received power below what the receiver can decode at this rate."""
-    INTERFERENCE = 2
-    """Enough power, but overlapping frames pushed the SINR below what the rate tolerates."""
-    BIT_ERRORS = 3
-    """The error-rate model's draw failed (SINR model only)."""
+    SEN = 1
+    """Received power below the preamble-detection threshold: the receiver never saw the frame."""
+    COL = 2
+    """Lost to interference: it would have been decoded without the overlapping frames."""
+    PRO = 3
+    """Propagation: detected, but not decodable even without interference (threshold receiver:
+    below the rate's sensitivity; SINR receiver: the error model's draw fails on the SNR)."""
     HALF_DUPLEX = 4
     """The receiver was transmitting during (part of) the frame."""
-    NOT_SYNCHRONISED = 5
-    """The receiver was already locked on to another frame when this one started."""
+    RXB = 5
+    """Receiver busy: it was locked on another frame when this one started."""
     QUEUE_FULL = 6
     """The sender's queue was full: the frame never reached the air."""
+
+    BELOW_SENSITIVITY = 1
+    INTERFERENCE = 2
+    BIT_ERRORS = 3
+    NOT_SYNCHRONISED = 5
+
+
+LOSS_PRECEDENCE: tuple[LossCause, ...] = (
+    LossCause.SEN,
+    LossCause.HALF_DUPLEX,
+    LossCause.RXB,
+    LossCause.PRO,
+    LossCause.COL,
+)
+"""When several causes apply at a receiver, the first of these is reported."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,13 +134,24 @@ class FadingModel(Protocol):
 
 @runtime_checkable
 class ReceptionModel(Protocol):
-    """Decision rule: is a frame decoded at each receiver?"""
+    """Decision rule (version 2): is a detected frame decoded at each receiver?
 
-    def sync_threshold_dbm(self, rate_mbps: float) -> float:
-        """Weakest received power (dBm) at which a receiver locks on to a frame of this rate.
+    Preamble detection belongs to the medium (``radio.cca_threshold_dbm``): a receiver locks on
+    any preamble at or above it, whatever the data rate, and stays busy for the frame. The
+    model then decides, per receiver, from the frame's power and the interference overlapping
+    it; its causes are ``NONE``, ``PRO`` (not decodable without interference) or ``COL``
+    (interference). The medium overrides them with ``SEN``, ``HALF_DUPLEX`` and ``RXB`` where
+    those apply, so the model may decide every receiver it is given.
 
-        Below it the frame is only energy on the medium (it counts as interference and towards
-        energy-detection carrier sense, but the receiver never starts decoding it).
+    Version-1 plug-ins (``sync_threshold_dbm`` and ``decide``) are adapted by
+    :func:`channel.reception.as_reception_model`.
+    """
+
+    def rate_sensitivity_dbm(self, rate_mbps: float) -> float:
+        """The weakest power (dBm) this model decodes at ``rate_mbps`` without interference.
+
+        The threshold receiver's cut; for models without a cut (SINR) a reference level for
+        plots and summaries only.
         """
         ...
 
@@ -144,5 +181,30 @@ class ReceptionModel(Protocol):
         Returns
         -------
         Reception
+            Causes ``NONE``, ``PRO`` or ``COL`` per receiver.
         """
+        ...
+
+
+@runtime_checkable
+class ReceptionModelV1(Protocol):
+    """Version 1 of the decision rule: the receiver locks only above ``sync_threshold_dbm``.
+
+    Kept so that plug-ins written against it keep working; see
+    :func:`channel.reception.as_reception_model` for how they are interpreted now.
+    """
+
+    def sync_threshold_dbm(self, rate_mbps: float) -> float:
+        """Weakest received power (dBm) at which the model decodes a frame of this rate."""
+        ...
+
+    def decide(
+        self,
+        rx_power_dbm: FloatArray,
+        interference_mw: FloatArray,
+        rate_mbps: float,
+        frame_bytes: int,
+        rng: np.random.Generator,
+    ) -> Reception:
+        """As :meth:`ReceptionModel.decide`, with version-1 causes."""
         ...

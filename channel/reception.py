@@ -1,7 +1,9 @@
 """Reception decision models: the paper's threshold rule and SINR with the NIST error model.
 
-Both are vectorised over the receivers of one frame and say, per receiver, why a frame was
-lost (:class:`~channel.protocols.LossCause`).
+Both are vectorised over the receivers of one frame and say, per receiver, why a detected frame
+was lost (:class:`~channel.protocols.LossCause` ``PRO`` or ``COL``); preamble detection (``SEN``)
+and receiver state (``RXB``, ``HALF_DUPLEX``) are the medium's. :func:`as_reception_model`
+adapts version-1 plug-ins (``sync_threshold_dbm``) to the version-2 protocol.
 """
 
 from __future__ import annotations
@@ -11,18 +13,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from channel.errors import ChannelParameterError
+from channel.errors import ChannelParameterError, UnknownModelError
 from channel.nist import certain_success_snr, chunk_success_rate, snr_for_per_db
 from channel.params import Problems, derived, param, raise_if_any, require_finite, require_positive
-from channel.protocols import FloatArray, LossCause, Reception
+from channel.protocols import FloatArray, LossCause, Reception, ReceptionModel, ReceptionModelV1
 from channel.rates import RATES
 from channel.rates import rate as lookup_rate
 
 BOLTZMANN_J_PER_K = 1.380649e-23
 
-_BELOW = np.int8(LossCause.BELOW_SENSITIVITY)
-_INTERFERENCE = np.int8(LossCause.INTERFERENCE)
-_BIT_ERRORS = np.int8(LossCause.BIT_ERRORS)
+_PRO = np.int8(LossCause.PRO)
+_COL = np.int8(LossCause.COL)
 
 
 def thermal_noise_dbm(temperature_k: float, bandwidth_hz: float, noise_figure_db: float) -> float:
@@ -47,13 +48,14 @@ def _check_frame(frame_bytes: int) -> None:
 class ThresholdReception:
     """The paper's rule: decoded iff ``P_r ≥ S(rate)`` and ``P_r / I ≥ capture threshold``.
 
+
     ``S(rate)`` is the rate's sensitivity (:mod:`channel.rates`) unless ``sensitivity_dbm``
     overrides it for every rate. The capture threshold defaults to the SNR at which the NIST
     model gives ``capture_per`` (10 %) packet error rate for the frame's rate and size — e.g.
     3.1 / 8.9 / 15.6 / 21.6 dB for 74 B at 3 / 9 / 18 / 27 Mbps; ``capture_threshold_db`` fixes
     it for every rate instead. The ratio is signal to interference only: the paper's model has
-    no noise floor (the sensitivity stands in for it). Causes: ``BELOW_SENSITIVITY`` first,
-    otherwise ``INTERFERENCE``.
+    no noise floor (the sensitivity stands in for it). Causes: ``PRO`` below the sensitivity
+    (the medium detected the preamble, but the data rate cannot be decoded), otherwise ``COL``.
     """
 
     sensitivity_dbm: float | None = param(
@@ -82,8 +84,8 @@ class ThresholdReception:
         raise_if_any(self.validate())
         object.__setattr__(self, "_sensitivity", _sensitivity_table(self.sensitivity_dbm))
 
-    def sync_threshold_dbm(self, rate_mbps: float) -> float:
-        """The rate's sensitivity (dBm)."""
+    def rate_sensitivity_dbm(self, rate_mbps: float) -> float:
+        """The rate's sensitivity (dBm): the cut below which a frame is ``PRO``."""
         found = self._sensitivity.get(rate_mbps)
         if found is None:
             lookup_rate(rate_mbps)  # raises for a rate 802.11p does not have
@@ -109,17 +111,15 @@ class ThresholdReception:
 
         Deterministic: ``rng`` is not used.
         """
-        sensitivity = self.sync_threshold_dbm(rate_mbps)
+        sensitivity = self.rate_sensitivity_dbm(rate_mbps)
         capture = self.capture_db(rate_mbps, frame_bytes)
         rx = np.asarray(rx_power_dbm, dtype=np.float64)
         interference = np.asarray(interference_mw, dtype=np.float64)
         below = rx < sensitivity
         if not np.count_nonzero(interference):  # NaN counts, as in any(); cheaper on small n
-            # The common case (no overlapping frame): BELOW_SENSITIVITY is 1, so the bool
-            # array viewed as int8 is the cause array.
-            return Reception(
-                decoded=~below, cause=below.view(np.int8), sinr_db=np.full(rx.shape, np.inf)
-            )
+            # The common case (no overlapping frame).
+            cause = below.view(np.int8) * _PRO
+            return Reception(decoded=~below, cause=cause, sinr_db=np.full(rx.shape, np.inf))
         # Only the receivers with an interferer need the ratio (usually a small subset).
         hit = (interference != 0.0).nonzero()[0]  # NaN counts, as in flatnonzero; 2× faster
         sir_hit_db = np.log10(interference[hit])
@@ -127,9 +127,9 @@ class ThresholdReception:
         sir_hit_db += rx[hit]
         sir_db = np.full(rx.shape, np.inf)
         sir_db[hit] = sir_hit_db
-        cause = below.view(np.int8).copy()
+        cause = below.view(np.int8) * _PRO
         lost_to_interference = hit[(sir_hit_db < capture) & ~below[hit]]
-        cause[lost_to_interference] = _INTERFERENCE
+        cause[lost_to_interference] = _COL
         decoded = ~below
         decoded[lost_to_interference] = False
         return Reception(decoded=decoded, cause=cause, sinr_db=sir_db)
@@ -139,23 +139,18 @@ class ThresholdReception:
 class SinrReception:
     """SINR against thermal noise plus interference, NIST error model, one Bernoulli draw.
 
-    ``SINR = P / (N + I)`` with ``N = k T B NF``. Below the sync threshold (the rate's
-    sensitivity unless ``sensitivity_dbm`` overrides it for every rate) the receiver never locks on:
-    ``BELOW_SENSITIVITY``. Otherwise the frame is decoded with probability
+    ``SINR = P / (N + I)`` with ``N = k T B NF``. There is no sensitivity cut: every receiver
+    the medium locked on the frame decodes it with probability
     ``PSR = chunk_success_rate(rate, SINR, 8 × frame_bytes)`` using one uniform ``u`` per
     receiver (drawn for every receiver, so the stream advances by ``n`` whatever happens).
-    A failed frame is ``INTERFERENCE`` if it would have been decoded with the same ``u`` without
-    the interferers (``u < PSR(P / N)``), else ``BIT_ERRORS``: the interference caused the loss.
+    A failed frame is ``COL`` if it would have been decoded with the same ``u`` without the
+    interferers (``u < PSR(P / N)``), else ``PRO``.
     """
 
     noise_figure_db: float = param(7.0, "receiver noise figure NF (dB, ≥ 0)")
     temperature_k: float = param(290.0, "noise temperature T (K, > 0)")
     bandwidth_hz: float = param(10e6, "noise bandwidth B (Hz, > 0)")
-    sensitivity_dbm: float | None = param(
-        None, "sync threshold for every rate (dBm); None: the rate's table sensitivity"
-    )
     _noise_mw: float = derived()
-    _sync: dict[float, float] = field(init=False, repr=False, compare=False)
 
     def validate(self) -> Problems:
         """Every problem with the parameters, as ``(key, message)``."""
@@ -166,28 +161,21 @@ class SinrReception:
             )
         require_positive(problems, "temperature_k", self.temperature_k)
         require_positive(problems, "bandwidth_hz", self.bandwidth_hz)
-        if self.sensitivity_dbm is not None:
-            require_finite(problems, "sensitivity_dbm", self.sensitivity_dbm)
         return problems
 
     def __post_init__(self) -> None:
         raise_if_any(self.validate())
         noise_dbm = thermal_noise_dbm(self.temperature_k, self.bandwidth_hz, self.noise_figure_db)
         object.__setattr__(self, "_noise_mw", 10.0 ** (noise_dbm / 10.0))
-        object.__setattr__(self, "_sync", _sensitivity_table(self.sensitivity_dbm))
 
     @property
     def noise_dbm(self) -> float:
         """Thermal noise floor ``k T B NF`` (dBm)."""
         return 10.0 * math.log10(self._noise_mw)
 
-    def sync_threshold_dbm(self, rate_mbps: float) -> float:
-        """The sync threshold (dBm): the parameter if given, else the rate's sensitivity."""
-        found = self._sync.get(rate_mbps)
-        if found is None:
-            lookup_rate(rate_mbps)
-            found = self._sync[float(rate_mbps)]
-        return found
+    def rate_sensitivity_dbm(self, rate_mbps: float) -> float:
+        """The rate's table sensitivity (dBm): a reference level for plots, not a cut."""
+        return lookup_rate(rate_mbps).sensitivity_dbm
 
     def decide(
         self,
@@ -202,27 +190,92 @@ class SinrReception:
         Draws exactly ``n`` uniforms from ``rng``.
         """
         _check_frame(frame_bytes)
-        sync = self.sync_threshold_dbm(rate_mbps)
         rx = np.asarray(rx_power_dbm, dtype=np.float64)
         interference = np.asarray(interference_mw, dtype=np.float64)
         signal_mw = np.power(10.0, rx / 10.0)
         sinr = signal_mw / (interference + self._noise_mw)
         n_bits = 8 * int(frame_bytes)
         u = rng.random(rx.shape)
-        below = rx < sync
-        # Evaluate the error model only where the outcome is uncertain: locked on and below
-        # the SNR where the success rate is exactly 1.0 (same result as evaluating everywhere).
+        # Evaluate the error model only where the outcome is uncertain: below the SNR where
+        # the success rate is exactly 1.0 (same result as evaluating everywhere).
         psr = np.ones(rx.shape)
-        uncertain = np.flatnonzero(~below & (sinr < certain_success_snr(rate_mbps)))
+        uncertain = np.flatnonzero(sinr < certain_success_snr(rate_mbps))
         if uncertain.size:
             psr[uncertain] = chunk_success_rate(rate_mbps, sinr[uncertain], n_bits)
-        failed = (u >= psr) & ~below
-        cause = np.zeros(rx.shape, dtype=np.int8)
-        cause[failed] = _BIT_ERRORS
+        failed = u >= psr
+        cause = failed.view(np.int8) * _PRO
         interfered = failed & (interference > 0.0)
         if np.count_nonzero(interfered):
             snr_alone = signal_mw[interfered] / self._noise_mw
             would_decode = u[interfered] < chunk_success_rate(rate_mbps, snr_alone, n_bits)
-            cause[np.flatnonzero(interfered)[would_decode]] = _INTERFERENCE
-        cause[below] = _BELOW
-        return Reception(decoded=cause == 0, cause=cause, sinr_db=10.0 * np.log10(sinr))
+            cause[np.flatnonzero(interfered)[would_decode]] = _COL
+        return Reception(decoded=~failed, cause=cause, sinr_db=10.0 * np.log10(sinr))
+
+
+_V1_CAUSES = np.full(256, _PRO, dtype=np.int8)
+_V1_CAUSES[0] = 0
+_V1_CAUSES[int(LossCause.COL)] = _COL
+"""Version-1 cause → version-2 cause: INTERFERENCE → COL, anything else lost → PRO."""
+
+
+@dataclass(frozen=True)
+class SyncThresholdAdapter:
+    """A version-1 reception plug-in (``sync_threshold_dbm`` + ``decide``) as a version-2 model.
+
+    Interpretation: the plug-in's ``sync_threshold_dbm(rate)`` is read as the rate's *decoding*
+    sensitivity, never as a carrier-sense or locking level (the medium detects preambles at
+    ``radio.cca_threshold_dbm`` whatever the rate). A receiver the medium locked on a frame
+    below that level loses it as ``PRO``; elsewhere the plug-in's own decision stands, its
+    version-1 causes mapped to version 2: ``INTERFERENCE`` → ``COL``, ``BELOW_SENSITIVITY``
+    and ``BIT_ERRORS`` (and any other non-zero code) → ``PRO``.
+    """
+
+    model: ReceptionModelV1
+
+    def rate_sensitivity_dbm(self, rate_mbps: float) -> float:
+        """The plug-in's ``sync_threshold_dbm(rate_mbps)`` (dBm)."""
+        return float(self.model.sync_threshold_dbm(rate_mbps))
+
+    def decide(
+        self,
+        rx_power_dbm: FloatArray,
+        interference_mw: FloatArray,
+        rate_mbps: float,
+        frame_bytes: int,
+        rng: np.random.Generator,
+    ) -> Reception:
+        """The plug-in's decision with version-2 causes (see the class docstring)."""
+        out = self.model.decide(rx_power_dbm, interference_mw, rate_mbps, frame_bytes, rng)
+        rx = np.asarray(rx_power_dbm, dtype=np.float64)
+        decoded = np.asarray(out.decoded, dtype=bool)
+        cause = _V1_CAUSES[np.asarray(out.cause).astype(np.uint8)]
+        cause[~decoded & (cause == 0)] = _PRO
+        cause[rx < self.rate_sensitivity_dbm(rate_mbps)] = _PRO
+        return Reception(decoded=cause == 0, cause=cause, sinr_db=np.asarray(out.sinr_db))
+
+    def __repr__(self) -> str:
+        return f"SyncThresholdAdapter({self.model!r})"
+
+
+def as_reception_model(model: object) -> ReceptionModel:
+    """``model`` itself if it satisfies the version-2 protocol, else its version-1 adapter.
+
+    Raises
+    ------
+    UnknownModelError
+        If ``model`` has neither ``rate_sensitivity_dbm`` nor ``sync_threshold_dbm`` next to
+        ``decide``.
+    """
+    if isinstance(model, ReceptionModel):
+        return model
+    if isinstance(model, ReceptionModelV1):
+        return SyncThresholdAdapter(model)
+    raise UnknownModelError(
+        [
+            (
+                "reception",
+                f"{type(model).__qualname__} satisfies neither ReceptionModel (decide, "
+                "rate_sensitivity_dbm) nor version 1 (decide, sync_threshold_dbm)",
+            )
+        ]
+    )

@@ -24,15 +24,16 @@ from channel.errors import ChannelParameterError, UnknownModelError
 from channel.fading import NakagamiFading, NoFading, RayleighFading, RicianFading
 from channel.path_loss import FriisPathLoss, LogDistancePathLoss, TwoRayGroundPathLoss
 from channel.protocols import FadingModel, PathLossModel, ReceptionModel
-from channel.reception import SinrReception, ThresholdReception
+from channel.reception import SinrReception, ThresholdReception, as_reception_model
 
 STAGES: tuple[str, ...] = ("path_loss", "fading", "reception")
 
 _PROTOCOLS: dict[str, tuple[type, tuple[str, ...]]] = {
     "path_loss": (PathLossModel, ("gain_db",)),
     "fading": (FadingModel, ("power_gain",)),
-    "reception": (ReceptionModel, ("sync_threshold_dbm", "decide")),
+    "reception": (ReceptionModel, ("rate_sensitivity_dbm|sync_threshold_dbm", "decide")),
 }
+"""Per stage: the Protocol and its methods (``a|b``: either; reception version 1 or 2)."""
 
 _REGISTRY: dict[str, dict[str, type]] = {
     "path_loss": {
@@ -72,7 +73,11 @@ def _did_you_mean(word: str, candidates: list[str]) -> str:
 
 
 def _missing_methods(stage: str, cls: type) -> list[str]:
-    return [m for m in _PROTOCOLS[stage][1] if not callable(getattr(cls, m, None))]
+    return [
+        m
+        for m in _PROTOCOLS[stage][1]
+        if not any(callable(getattr(cls, alt, None)) for alt in m.split("|"))
+    ]
 
 
 def register_model(stage: str, name: str, cls: type) -> None:
@@ -313,6 +318,8 @@ def build(stage: str, name: str, params: Mapping[str, object] | None = None) -> 
         problems.extend(p for p in validate() if p not in problems)
     if problems:
         raise ChannelParameterError(problems)
+    if stage == "reception":
+        return as_reception_model(model)  # version-1 plug-ins through their adapter
     protocol = _PROTOCOLS[stage][0]
     if not isinstance(model, protocol):
         raise UnknownModelError([(stage, f"{name!r} does not satisfy {protocol.__name__}")])

@@ -26,9 +26,42 @@ class RadioSection:
     access_category: str = field(
         default="AC_VO", metadata=meta("EDCA access category", choices=ACCESS_CATEGORIES)
     )
+    cca_threshold_dbm: float = field(
+        default=-85.0,
+        metadata=meta(
+            "preamble detection: a frame at or above it makes CCA busy and locks the receiver, "
+            "whatever its data rate (dBm)",
+            min=-120.0,
+            max=0.0,
+        ),
+    )
     ed_threshold_dbm: float = field(
         default=-65.0,
         metadata=meta("energy-detection carrier-sense threshold (dBm)", min=-120.0, max=0.0),
+    )
+    cca_time_s: float = field(
+        default=8e-6,
+        metadata=meta(
+            "CCA detection time, part of the collision window (s; 10 MHz bound 8 µs)",
+            min=0.0,
+            max=20e-6,
+        ),
+    )
+    rx_tx_turnaround_s: float = field(
+        default=2e-6,
+        metadata=meta(
+            "RX/TX turnaround time, part of the collision window (s; bound 2 µs)",
+            min=0.0,
+            max=10e-6,
+        ),
+    )
+    frame_capture_db: float | None = field(
+        default=None,
+        metadata=meta(
+            "a locked receiver re-locks on a new frame this much stronger (dB); unset: never",
+            min=0.0,
+            max=100.0,
+        ),
     )
     cutoff_dbm: float = field(
         default=-110.0,
@@ -59,6 +92,14 @@ class TrafficSection:
     )
     header_bytes: int = field(
         default=62, metadata=meta("UDP 8 + IPv4 20 + MAC 28 + LLC 6 (B)", min=0, max=2304)
+    )
+    jitter_s: float = field(
+        default=0.001,
+        metadata=meta(
+            "each beacon is sent U(0, jitter_s) after its slot k / sample_rate_hz + phase (s)",
+            min=0.0,
+            max=1.0,
+        ),
     )
 
     @property

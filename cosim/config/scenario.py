@@ -154,6 +154,17 @@ def cross_checks(sections: Mapping[str, Any]) -> list[Problem]:
                 "radio.cutoff_dbm", "expected ≤ radio.ed_threshold_dbm (it bounds what is sensed)"
             )
         )
+    if radio.cutoff_dbm > radio.cca_threshold_dbm:
+        problems.append(
+            Problem(
+                "radio.cutoff_dbm",
+                "expected ≤ radio.cca_threshold_dbm (frames below the cut-off are never detected)",
+            )
+        )
+    if traffic.jitter_s >= 1.0 / traffic.sample_rate_hz:
+        problems.append(
+            Problem("traffic.jitter_s", "expected < 1 / traffic.sample_rate_hz (one beacon period)")
+        )
     return problems
 
 

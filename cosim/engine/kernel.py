@@ -101,11 +101,11 @@ class Simulation:
         self.sample_sink: Callable[[Sample], None] = self.send_observation
         """Where each new sample goes; by default its frame is handed to the MAC at once."""
         self.env.process(self._motion(scenario.mobility.motion_step_s))
+        self.jitter_s = scenario.traffic.jitter_s
         for i in range(n):
-            phase_s = float(
-                self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s)
-            )
-            self.env.process(self._sampling(i, phase_s))
+            timing = self.streams.generator(Purpose.SAMPLING_PHASE, i)
+            phase_s = float(timing.uniform(0, self.period_s))
+            self.env.process(self._sampling(i, phase_s, timing))
 
     def _edca_stations(self, n: int, fading: Any, reception: Any) -> list[Sender]:
         radio = self.scenario.radio
@@ -119,7 +119,11 @@ class Simulation:
             tx_power_dbm=np.full(n, radio.tx_power_dbm),
             link_rngs=self.streams.generators(Purpose.LINK_FADING, n),
             decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
+            cca_threshold_dbm=radio.cca_threshold_dbm,
             ed_threshold_dbm=radio.ed_threshold_dbm,
+            cca_time_s=radio.cca_time_s,
+            rx_tx_turnaround_s=radio.rx_tx_turnaround_s,
+            frame_capture_db=radio.frame_capture_db,
             cutoff_dbm=radio.cutoff_dbm,
             log=self.log,
             on_deliver=self._deliver,
@@ -171,11 +175,17 @@ class Simulation:
             yield self.env.timeout(start_s + step * dt_s - self.env.now)
             self.world.step(dt_s)
 
-    def _sampling(self, vehicle: int, phase_s: float) -> Any:
+    def _sampling(self, vehicle: int, phase_s: float, timing: np.random.Generator) -> Any:
+        # Beacon k is sampled and sent at phase + k·period + U(0, jitter) (traffic.jitter_s):
+        # the jitter, drawn from the vehicle's timing stream after its phase, keeps two vehicles
+        # with close phases from colliding on every beacon of the run.
         sensor = self.sensors[vehicle]
+        jitter_s = self.jitter_s
         k = 0
         while True:
             due_s = phase_s + k * self.period_s
+            if jitter_s > 0.0:
+                due_s += float(timing.uniform(0.0, jitter_s))
             yield self.env.timeout(max(0.0, due_s - self.env.now))
             state = self.world.state_of(vehicle)
             obs = sensor.sample(state)
@@ -216,5 +226,5 @@ class Simulation:
 
     @property
     def sensitivity_dbm(self) -> float:
-        """The reception model's sync threshold at the scenario's rate (dBm)."""
-        return float(self.reception.sync_threshold_dbm(self.scenario.radio.data_rate_mbps))
+        """The reception model's sensitivity at the scenario's rate (dBm)."""
+        return float(self.reception.rate_sensitivity_dbm(self.scenario.radio.data_rate_mbps))

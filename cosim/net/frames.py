@@ -25,15 +25,18 @@ class Frame:
     size_bytes : int
         PSDU length on air (bytes).
     rate_mbps : float
-        802.11p data rate (Mbps).
+        802.11p data rate of this frame (Mbps).
     payload : object
         Opaque content (the kernel puts a sensor sample here).
     created_s : float
         Time the frame was handed to the MAC (s).
     tx_start_s, tx_end_s : float
         Start and end of its transmission at the sender (s); NaN until it goes on air.
+    tx_power_dbm : float
+        Transmit power of this frame (dBm).
     backoff_slots : int
-        Backoff drawn for it, in slots; ``-1`` when it got immediate access (no backoff drawn).
+        Backoff it waited for, in slots (drawn for it, or the sender's post-transmission
+        backoff it arrived during); ``-1`` when it got immediate access.
     """
 
     frame_id: int
@@ -42,6 +45,7 @@ class Frame:
     rate_mbps: float
     payload: Any
     created_s: float
+    tx_power_dbm: float = math.nan
     tx_start_s: float = math.nan
     tx_end_s: float = math.nan
     backoff_slots: int = -1
@@ -133,6 +137,7 @@ FRAME_COLUMNS: dict[str, DTypeLike] = {
     "sender": np.int32,
     "size_bytes": np.int32,
     "rate_mbps": np.float64,
+    "tx_power_dbm": np.float64,
     "created_s": np.float64,
     "tx_start_s": np.float64,
     "tx_end_s": np.float64,
@@ -155,7 +160,7 @@ class FrameLog:
     Parameters
     ----------
     log_out_of_range : bool
-        Also write a ``BELOW_SENSITIVITY`` row for every station outside a frame's power cut-off.
+        Also write a ``SEN`` row for every active station outside a frame's power cut-off.
     """
 
     def __init__(self, log_out_of_range: bool = False) -> None:
@@ -163,7 +168,9 @@ class FrameLog:
         self._rx = _Columns(_ROW_COLUMNS, 4096)
         self._pending: list[tuple[Any, ...]] = []
         self._pending_rows = 0
-        self._frame_rows: list[tuple[int, int, int, float, float, float, float, int, int]] = []
+        self._frame_rows: list[
+            tuple[int, int, int, float, float, float, float, float, int, int]
+        ] = []
 
     def add_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
         """Append one row to the frame table."""
@@ -173,6 +180,7 @@ class FrameLog:
                 frame.sender,
                 frame.size_bytes,
                 frame.rate_mbps,
+                frame.tx_power_dbm,
                 frame.created_s,
                 frame.tx_start_s,
                 frame.tx_end_s,

@@ -1,8 +1,11 @@
 """Per-sender link geometry: distances, mean received powers and the cut-off, cached per snapshot.
 
 The medium asks for the current positions once per frame. When they are unchanged since the last
-frame (parked vehicles, or several frames between two motion ticks), each sender's links are
-reused instead of recomputing distances and path gains.
+frame (parked vehicles, or several frames between two motion ticks), each sender's distances and
+path gains are reused instead of recomputed. The transmit power is the frame's: a sender's links
+are kept per power it used since the last move (usually one), each built from the cached gains
+with one addition and one comparison. Inactive stations (:meth:`LinkTable.set_active`) are never
+candidates.
 """
 
 from __future__ import annotations
@@ -48,6 +51,8 @@ class SenderLinks:
         The same for every station (the sender's own entry is meaningless).
     within : ndarray of bool, shape (N,)
         Candidate mask.
+    active : ndarray of bool, shape (N,)
+        Stations active when these links were built (the others are not even out of range).
     """
 
     sender: int
@@ -59,6 +64,7 @@ class SenderLinks:
     all_distance_m: FloatArray
     all_mean_rx_dbm: FloatArray
     within: NDArray[np.bool_]
+    active: NDArray[np.bool_]
     _out_of_range: IntArray | None = field(default=None, init=False, repr=False)
 
     def out_of_range(self) -> IntArray:
@@ -68,7 +74,7 @@ class SenderLinks:
             if self.receivers.shape[0] == self.within.shape[0] - 1:
                 out = _NO_STATIONS  # every other station is in range
             else:
-                out = np.flatnonzero(~self.within)
+                out = np.flatnonzero(~self.within & self.active)
                 out = out[out != self.sender]
             self._out_of_range = out
         return out
@@ -85,8 +91,8 @@ class LinkTable:
         Mean path gain model.
     freq_hz : float
         Carrier frequency (Hz).
-    tx_power_dbm : ndarray, shape (N,)
-        Transmit power of each station (dBm).
+    n_stations : int
+        Number of stations N.
     cutoff_dbm : float
         Mean received power (dBm) below which a station is not a candidate receiver.
     min_distance_m : float
@@ -98,22 +104,28 @@ class LinkTable:
         positions_m: Callable[[], NDArray[np.float64]],
         path_loss: PathLossModel,
         freq_hz: float,
-        tx_power_dbm: FloatArray,
+        n_stations: int,
         cutoff_dbm: float,
         min_distance_m: float,
     ) -> None:
         self._positions_m = positions_m
         self._path_loss = path_loss
         self._freq_hz = freq_hz
-        self._tx_power_dbm = tx_power_dbm
         self._cutoff_dbm = cutoff_dbm
         self._min_distance_m = min_distance_m
-        n = tx_power_dbm.shape[0]
+        n = n_stations
         self._n = n
         self._snapshot: FloatArray | None = None
         self._snapshot_bytes = b""
         self._snapshot_shape: tuple[int, ...] = ()
-        self._cache: list[SenderLinks | None] = [None] * n
+        self._gains: list[tuple[FloatArray, FloatArray] | None] = [None] * n
+        self._cache: list[dict[float, SenderLinks]] = [{} for _ in range(n)]
+        self._active = np.ones(n, dtype=bool)
+
+    def set_active(self, active: NDArray[np.bool_]) -> None:
+        """Only stations with ``active[i]`` are candidate receivers from now on (shape (N,))."""
+        self._active = np.array(active, dtype=bool)
+        self._cache = [{} for _ in range(self._n)]
 
     def refresh(self) -> None:
         """Read the positions (one call of ``positions_m``); forget the links if they moved."""
@@ -128,21 +140,29 @@ class LinkTable:
         self._snapshot = pos.copy()
         self._snapshot_bytes = raw
         self._snapshot_shape = pos.shape
-        self._cache = [None] * self._n
+        self._gains = [None] * self._n
+        self._cache = [{} for _ in range(self._n)]
 
-    def links(self, sender: int) -> SenderLinks:
-        """Links of ``sender`` for the positions read by the last :meth:`refresh`."""
-        found = self._cache[sender]
+    def links(self, sender: int, tx_power_dbm: float) -> SenderLinks:
+        """Links of ``sender`` at ``tx_power_dbm`` for the positions of the last :meth:`refresh`."""
+        per_power = self._cache[sender]
+        found = per_power.get(tx_power_dbm)
         if found is not None:
             return found
-        pos = self._snapshot
-        if pos is None:
-            raise PositionsShapeError("LinkTable.refresh() must be called before links()")
-        delta = pos - pos[sender]
-        dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-        gain_db = self._path_loss.gain_db(np.maximum(dist, self._min_distance_m), self._freq_hz)
-        mean_dbm = np.asarray(gain_db, dtype=np.float64) + self._tx_power_dbm[sender]
+        gains = self._gains[sender]
+        if gains is None:
+            pos = self._snapshot
+            if pos is None:
+                raise PositionsShapeError("LinkTable.refresh() must be called before links()")
+            delta = pos - pos[sender]
+            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+            gain = self._path_loss.gain_db(np.maximum(dist, self._min_distance_m), self._freq_hz)
+            gains = (dist, np.asarray(gain, dtype=np.float64))
+            self._gains[sender] = gains
+        dist, gain_db = gains
+        mean_dbm = gain_db + tx_power_dbm
         within = mean_dbm >= self._cutoff_dbm
+        within &= self._active
         within[sender] = False
         cand = np.flatnonzero(within)
         cand_dist = dist[cand]
@@ -157,8 +177,9 @@ class LinkTable:
             dist,
             mean_dbm,
             within,
+            self._active,
         )
-        self._cache[sender] = found
+        per_power[tx_power_dbm] = found
         return found
 
 

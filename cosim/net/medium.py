@@ -1,9 +1,11 @@
-"""The shared 802.11p medium: who hears whom, carrier sense, overlaps and reception.
+"""The shared 802.11p medium: SimPy events around the on-air state, reception and delivery.
 
 One :class:`Medium` serves ``N`` stations (indices ``0 .. N-1``). Each transmission costs two
-SimPy events (start, end) and one vectorised channel evaluation over the stations whose mean
-received power is above the cut-off; decoded frames are handed to ``on_deliver`` at their
-arrival time, one event per distinct arrival time.
+SimPy events (start, end) and one vectorised channel evaluation over the active stations whose
+mean received power is above the cut-off; decoded frames are handed to ``on_deliver`` at their
+arrival time, one event per distinct arrival time. What is on the air where (powers, locks,
+interference, carrier sense) is :class:`cosim.net.on_air.OnAirState`; the channel busy ratio is
+:class:`cosim.net.cbr.BusyRatioTracker`.
 """
 
 from __future__ import annotations
@@ -11,16 +13,18 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any, Protocol, cast
+from typing import Any, NamedTuple, Protocol, cast
 
 import numpy as np
 import simpy
 from numpy.typing import NDArray
 
-from channel.protocols import FadingModel, LossCause, PathLossModel, ReceptionModel
+from channel.protocols import FadingModel, LossCause, PathLossModel
+from channel.reception import as_reception_model
+from cosim.net.cbr import CBR_THRESHOLD_DBM, CBR_WINDOW_S, BusyRatioTracker
 from cosim.net.frames import Frame, FrameLog
 from cosim.net.links import FadingDraws, LinkTable, SenderLinks
+from cosim.net.on_air import SEN, OnAirState, combine_causes
 from cosim.net.phy import airtime_s
 
 logger = logging.getLogger(__name__)
@@ -28,11 +32,7 @@ logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
-_HALF_DUPLEX = np.int8(LossCause.HALF_DUPLEX)
-_NOT_SYNCHRONISED = np.int8(LossCause.NOT_SYNCHRONISED)
-_BELOW = np.int8(LossCause.BELOW_SENSITIVITY)
-_INTERFERENCE = np.int8(LossCause.INTERFERENCE)
-_NONE: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
+_NONE: IntArray = np.zeros(0, dtype=np.intp)
 
 
 class MediumConfigError(ValueError):
@@ -48,12 +48,16 @@ class MacListener(Protocol):
 
     index: int
 
-    def on_medium_busy(self, now_s: float) -> None:
-        """The medium turned busy at this station (called only while it contends)."""
+    def on_medium_busy(self, now_s: float, window_s: float) -> None:
+        """Carrier sense turned busy at this station now (called only while it contends).
+
+        ``window_s`` is the collision window of the frame that made it busy: the station
+        perceives the edge ``window_s`` later (CCA time, RX/TX turnaround, d/c).
+        """
         ...
 
     def on_medium_idle(self, now_s: float) -> None:
-        """The medium turned idle at this station (called only while it contends)."""
+        """Carrier sense turned idle at this station (called only while it contends)."""
         ...
 
     def on_tx_end(self, now_s: float) -> None:
@@ -61,25 +65,29 @@ class MacListener(Protocol):
         ...
 
 
+class CarrierSense(NamedTuple):
+    """Carrier-sense state of one station now (:meth:`Medium.carrier_sense`).
+
+    Attributes
+    ----------
+    busy : bool
+        Busy now (transmitting, locked, or energy ≥ ED).
+    edge_s : float
+        When it last turned busy (s).
+    window_s : float
+        Collision window of that edge (s): the station sees it from ``edge_s + window_s``.
+    idle_since_s : float
+        When it last turned idle (s; −inf if never busy).
+    """
+
+    busy: bool
+    edge_s: float
+    window_s: float
+    idle_since_s: float
+
+
 DeliverCallback = Callable[[Frame, int, float], Any]
 """``on_deliver(frame, receiver_index, rx_time_s)``, called at ``rx_time_s``."""
-
-
-@dataclass(slots=True, eq=False)
-class _OnAir:
-    """Book-keeping of one frame while it is on the air (arrays over its candidate receivers)."""
-
-    frame: Frame
-    links: SenderLinks
-    rx_power_dbm: FloatArray
-    rx_power_mw: FloatArray
-    status: NDArray[np.int8]
-    """0, or a loss cause known before the end (half duplex, not synchronised)."""
-    peak_interference_mw: FloatArray
-    fade_db: FloatArray
-    """The sender's fading row for this frame, shape (N,)."""
-    touched: bool
-    """Whether ``status`` holds any non-zero entry."""
 
 
 class Medium:
@@ -92,32 +100,41 @@ class Medium:
     positions_m : callable () -> ndarray, shape (N, 2)
         Current station positions (m); called once per transmitted frame.
     path_loss, fading, reception
-        Channel stages (:mod:`channel.protocols`).
+        Channel stages (:mod:`channel.protocols`); a version-1 reception plug-in is adapted
+        (:func:`channel.reception.as_reception_model`).
     freq_hz : float
         Carrier frequency (Hz).
     tx_power_dbm : array_like, shape (N,)
-        Transmit power of each station (dBm).
+        Default transmit power of each station (dBm), for frames that do not set their own.
     link_rngs : sequence of numpy.random.Generator, length N
         Fading stream of each sender; a frame from ``s`` draws one gain for every station
         ``0..N-1`` in index order (pre-drawn in blocks), so the gain of link ``s → r`` for the
         ``k``-th frame of ``s`` does not depend on who else is in range.
     decision_rngs : sequence of numpy.random.Generator, length N
         Bit-error stream of each sender, passed to ``reception.decide`` for its frames.
+    cca_threshold_dbm : float
+        Preamble detection: a frame at or above this (dBm) makes carrier sense busy and locks an
+        idle receiver, whatever its data rate (default −85 dBm, 10 MHz).
     ed_threshold_dbm : float
-        Energy-detection carrier-sense threshold (dBm) on the total power present.
+        Energy-detection carrier-sense threshold on the total power present (dBm).
+    cca_time_s, rx_tx_turnaround_s : float
+        The collision window ``W = cca_time_s + rx_tx_turnaround_s + d / c``: a station whose
+        access instant is less than ``W`` after another's transmission began transmits anyway.
+    frame_capture_db : float, optional
+        Frame capture (off by default): a receiver locked on a frame re-locks on a new one that
+        arrives at least this much stronger (dB); the first is then lost there (``COL``).
     cutoff_dbm : float
         Stations whose mean received power (before fading) is below this (dBm) are neither
-        receivers nor interferers of the frame. Default −110 dBm: 25 dB under the most sensitive
-        rate's sync threshold and 13 dB under the thermal noise floor.
+        receivers nor interferers of the frame. Default −110 dBm: 25 dB under the preamble
+        detection threshold and 13 dB under the thermal noise floor.
     min_distance_m : float
         Distances are clamped to at least this (m) before path loss (co-located stations).
     log : FrameLog, optional
         Where frames and receptions are recorded.
     on_deliver : callable, optional
         ``on_deliver(frame, receiver_index, rx_time_s)`` for each decoded frame, at its arrival.
-    capture_threshold_db : float, optional
-        Frame capture (off by default): a receiver decoding a frame switches to a new one that
-        arrives at least this much stronger (dB); the first is then lost (``INTERFERENCE``).
+    cbr_window_s, cbr_threshold_dbm : float
+        Channel busy ratio window (s) and threshold (dBm), ETSI TS 102 687: 0.1 s, −85 dBm.
     """
 
     def __init__(
@@ -126,17 +143,23 @@ class Medium:
         positions_m: Callable[[], NDArray[np.float64]],
         path_loss: PathLossModel,
         fading: FadingModel,
-        reception: ReceptionModel,
+        reception: object,
         freq_hz: float,
         tx_power_dbm: NDArray[np.float64] | Sequence[float],
         link_rngs: Sequence[np.random.Generator],
         decision_rngs: Sequence[np.random.Generator],
+        *,
+        cca_threshold_dbm: float = -85.0,
         ed_threshold_dbm: float = -65.0,
+        cca_time_s: float = 8e-6,
+        rx_tx_turnaround_s: float = 2e-6,
+        frame_capture_db: float | None = None,
         cutoff_dbm: float = -110.0,
         min_distance_m: float = 1.0,
         log: FrameLog | None = None,
         on_deliver: DeliverCallback | None = None,
-        capture_threshold_db: float | None = None,
+        cbr_window_s: float = CBR_WINDOW_S,
+        cbr_threshold_dbm: float = CBR_THRESHOLD_DBM,
     ) -> None:
         power = np.asarray(tx_power_dbm, dtype=np.float64)
         if power.ndim != 1 or power.size == 0 or not np.all(np.isfinite(power)):
@@ -154,53 +177,55 @@ class Medium:
             raise MediumConfigError(f"freq_hz must be a finite frequency > 0 Hz, got {freq_hz!r}")
         if not min_distance_m > 0.0:
             raise MediumConfigError(f"min_distance_m must be > 0 m, got {min_distance_m!r}")
-        for name, value in (("ed_threshold_dbm", ed_threshold_dbm), ("cutoff_dbm", cutoff_dbm)):
+        for name, value in (
+            ("cca_threshold_dbm", cca_threshold_dbm),
+            ("ed_threshold_dbm", ed_threshold_dbm),
+            ("cutoff_dbm", cutoff_dbm),
+            ("cbr_threshold_dbm", cbr_threshold_dbm),
+        ):
             if not math.isfinite(value):
                 raise MediumConfigError(f"{name} must be a finite dBm value, got {value!r}")
+        for name, value in (("cca_time_s", cca_time_s), ("rx_tx_turnaround_s", rx_tx_turnaround_s)):
+            if not (0.0 <= value < 40e-6):
+                raise MediumConfigError(
+                    f"{name} must be in [0, 40 µs) (shorter than a preamble), got {value!r}"
+                )
+        if frame_capture_db is not None and not math.isfinite(frame_capture_db):
+            raise MediumConfigError(
+                f"frame_capture_db must be a finite dB value or None, got {frame_capture_db!r}"
+            )
         self.env = env
         self.n_stations = n
         self.freq_hz = float(freq_hz)
         self.tx_power_dbm = power
+        self.cca_threshold_dbm = float(cca_threshold_dbm)
         self.ed_threshold_dbm = float(ed_threshold_dbm)
+        self.window_base_s = float(cca_time_s) + float(rx_tx_turnaround_s)
+        """``cca_time_s + rx_tx_turnaround_s`` (s); the collision window adds d/c."""
+        self.frame_capture_db = frame_capture_db
         self.cutoff_dbm = float(cutoff_dbm)
         self.min_distance_m = float(min_distance_m)
         self.log = log
         self.on_deliver = on_deliver
-        if capture_threshold_db is not None and not math.isfinite(capture_threshold_db):
-            raise MediumConfigError(
-                "capture_threshold_db must be a finite dB value or None, got "
-                f"{capture_threshold_db!r}"
-            )
-        self.capture_threshold_db = capture_threshold_db
         self._links = LinkTable(
-            positions_m, path_loss, self.freq_hz, power, self.cutoff_dbm, self.min_distance_m
+            positions_m, path_loss, self.freq_hz, n, self.cutoff_dbm, self.min_distance_m
         )
         self._fading = FadingDraws(fading, list(link_rngs), n)
-        self._reception = reception
+        self._reception = as_reception_model(reception)
         self._decision_rngs = list(decision_rngs)
-        self.fast_paths = True
-        """Use the shortcuts for an empty medium (tests compare them with the general path)."""
-        self._ed_mw = 10.0 ** (self.ed_threshold_dbm / 10.0)
-
-        self._power_mw = np.zeros(n)
-        """Total power of frames on air at each station (mW), own transmission excluded."""
-        self._n_on_air = np.zeros(n, dtype=np.int32)
-        """Number of frames on air contributing to ``_power_mw`` at each station."""
-        self._locked = np.full(n, -1, dtype=np.int64)
-        """Frame id each station is decoding, −1 if none."""
-        self._transmitting = np.zeros(n, dtype=bool)
-        self._busy = np.zeros(n, dtype=bool)
-        """Carrier sense: transmitting, or locked on a frame, or power ≥ ED (kept up to date)."""
+        self.air = OnAirState(n, cca_threshold_dbm, ed_threshold_dbm, frame_capture_db)
+        """What is on the air where (read-only for everybody but the medium)."""
+        self.cbr = BusyRatioTracker(n, cbr_window_s)
+        """Channel busy ratio per station and window."""
+        self._cbr_mw = 10.0 ** (float(cbr_threshold_dbm) / 10.0)
+        self.active = np.ones(n, dtype=bool)
+        """Stations that may send, receive and interfere (:meth:`set_active`)."""
         self._contending = np.zeros(n, dtype=bool)
         self._n_contending = 0
-        """Stations with a frame pending: when none, no carrier-sense transition is reported."""
+        """Stations that want carrier-sense transitions: when none, none is reported."""
         self._listeners: list[MacListener | None] = [None] * n
-        self._on_air: dict[int, _OnAir] = {}
         self._next_frame_id = 0
-
         self._airtime_cache: dict[tuple[int, float], float] = {}
-        self._sync_cache: dict[float, float] = {}
-        self._ed_implies_sync: dict[float, bool] = {}
 
     # --- station side -------------------------------------------------------------------------
 
@@ -213,11 +238,32 @@ class Medium:
             raise MediumConfigError(f"station {i} is already attached to this medium")
         self._listeners[i] = station
 
-    def new_frame(self, sender: int, size_bytes: int, rate_mbps: float, payload: object) -> Frame:
-        """Create a frame with the next id, created now."""
+    def set_active(self, active: NDArray[np.bool_] | Sequence[bool]) -> None:
+        """Which stations take part from now on (shape (N,)): the others neither send, receive
+        nor interfere. Frames already on the air end as they started."""
+        mask = np.asarray(active, dtype=bool)
+        if mask.shape != (self.n_stations,):
+            raise MediumConfigError(
+                f"active must be a boolean array of shape ({self.n_stations},), got {mask.shape}"
+            )
+        self.active = mask.copy()
+        self._links.set_active(self.active)
+
+    def new_frame(
+        self,
+        sender: int,
+        size_bytes: int,
+        rate_mbps: float,
+        payload: object,
+        tx_power_dbm: float | None = None,
+    ) -> Frame:
+        """Create a frame with the next id, created now (power: the sender's default if None)."""
         fid = self._next_frame_id
         self._next_frame_id = fid + 1
-        return Frame(fid, sender, size_bytes, rate_mbps, payload, self.env.now)
+        power = float(self.tx_power_dbm[sender]) if tx_power_dbm is None else float(tx_power_dbm)
+        if not math.isfinite(power):
+            raise MediumConfigError(f"tx_power_dbm must be a finite dBm value, got {power!r}")
+        return Frame(fid, sender, size_bytes, rate_mbps, payload, self.env.now, power)
 
     def record_drop(self, frame: Frame) -> None:
         """Record a frame refused by its sender's full queue."""
@@ -225,18 +271,29 @@ class Medium:
             self.log.add_frame(frame, LossCause.QUEUE_FULL)
 
     def set_contending(self, index: int, contending: bool) -> None:
-        """Whether station ``index`` wants carrier-sense transitions (it has a frame pending)."""
+        """Whether station ``index`` wants carrier-sense transitions (it runs an access or a
+        backoff)."""
         if bool(self._contending[index]) != contending:
             self._contending[index] = contending
             self._n_contending += 1 if contending else -1
 
     def is_busy(self, index: int) -> bool:
-        """Carrier sense at station ``index``: transmitting, decoding a frame, or energy ≥ ED."""
-        return bool(self._busy[index])
+        """Carrier sense at station ``index`` now: transmitting, locked on a frame, or ED."""
+        return bool(self.air.busy[index])
+
+    def carrier_sense(self, index: int) -> CarrierSense:
+        """Carrier sense of station ``index`` with its last busy and idle edges."""
+        air = self.air
+        return CarrierSense(
+            bool(air.busy[index]),
+            float(air.busy_edge_s[index]),
+            float(air.busy_window_s[index]),
+            float(air.idle_since_s[index]),
+        )
 
     def power_present_dbm(self, index: int) -> float:
         """Total power of other stations' frames present at station ``index`` now (dBm)."""
-        p = float(self._power_mw[index])
+        p = float(self.air.power_mw[index])
         return 10.0 * math.log10(p) if p > 0.0 else -math.inf
 
     def airtime_s(self, size_bytes: int, rate_mbps: float) -> float:
@@ -248,211 +305,113 @@ class Medium:
             self._airtime_cache[key] = t
         return t
 
-    # --- transmission start -------------------------------------------------------------------
+    def busy_time_s(self) -> FloatArray:
+        """Carrier-sense busy time of every station so far (s), shape (N,)."""
+        return self.air.busy_time_until(self.env.now)
 
-    def _sync_threshold_dbm(self, rate_mbps: float) -> float:
-        t = self._sync_cache.get(rate_mbps)
-        if t is None:
-            t = float(self._reception.sync_threshold_dbm(rate_mbps))
-            self._sync_cache[rate_mbps] = t
-            # Then on an empty medium, energy detection never adds to what locking makes busy.
-            self._ed_implies_sync[rate_mbps] = self.ed_threshold_dbm >= t
-        return t
+    def rate_sensitivity_dbm(self, rate_mbps: float) -> float:
+        """The reception model's sensitivity at ``rate_mbps`` (dBm)."""
+        return float(self._reception.rate_sensitivity_dbm(rate_mbps))
+
+    # --- transmission start -------------------------------------------------------------------
 
     def start_transmission(self, frame: Frame) -> None:
         """Put ``frame`` on the air now (called by its sender's MAC when it wins access)."""
         now = self.env.now
         s = frame.sender
-        if self._transmitting[s]:
+        if self.air.transmitting[s]:
             raise MediumStateError(f"station {s} started a transmission while transmitting")
+        if not self.active[s]:
+            raise MediumStateError(f"station {s} is inactive and cannot transmit")
         airtime = self.airtime_s(frame.size_bytes, frame.rate_mbps)
         frame.tx_start_s = now
         frame.tx_end_s = now + airtime
         fid = frame.frame_id
 
         self._links.refresh()
-        links = self._links.links(s)
+        links = self._links.links(s, frame.tx_power_dbm)
         cand = links.receivers
         zeta, fade_db = self._fading.next_row(s)
         rx_dbm = links.mean_rx_dbm + fade_db[cand]
         rx_mw = links.mean_rx_mw * zeta[cand]
-        lockable = rx_dbm >= self._sync_threshold_dbm(frame.rate_mbps)
-        busy = self._busy
-        contending = self._contending
+        air = self.air
+        empty = not air.frames
+        window = links.delay_s + self.window_base_s
+        turned_busy = air.begin(fid, s, cand, rx_dbm, rx_mw, window, now)
 
-        if not self._on_air and self.fast_paths:
-            # Empty medium: nobody else transmits, decodes or has power present.
-            self._transmitting[s] = True
-            busy[s] = True
-            self._power_mw[cand] = rx_mw
-            self._n_on_air[cand] = 1
-            self._locked[cand[lockable]] = fid
-            now_busy = (
-                lockable
-                if self._ed_implies_sync[frame.rate_mbps]
-                else (lockable | (rx_mw >= self._ed_mw))
-            )
-            busy[cand] = now_busy
-            status = np.zeros(cand.shape[0], dtype=np.int8)
-            interference = np.zeros(cand.shape[0])
-            touched = False
-            turned_busy = cand[now_busy & contending[cand]] if self._n_contending else _NONE
+        cbr = self.cbr
+        if not cbr.busy[s]:
+            cbr.turn_busy(np.array([s], dtype=np.intp), now)
+        if empty:
+            on = cand[rx_mw >= self._cbr_mw]
         else:
-            # The sender stops decoding whatever it was locked on (same-slot access) and every
-            # frame on air that reaches it is marked half duplex there.
-            self._locked[s] = -1
-            for other in self._on_air.values():
-                r = other.links.receivers
-                k = int(np.searchsorted(r, s))
-                if k < r.shape[0] and r[k] == s and other.status[k] == 0:
-                    other.status[k] = _HALF_DUPLEX
-                    other.touched = True
-            self._transmitting[s] = True
-            busy[s] = True
+            on = cand[(air.power_mw[cand] >= self._cbr_mw) & ~cbr.busy[cand]]
+        if on.shape[0]:
+            cbr.turn_busy(on, now)
 
-            was_busy = busy[cand]
-            power = self._power_mw[cand] + rx_mw
-            self._power_mw[cand] = power
-            count = self._n_on_air[cand] + 1
-            self._n_on_air[cand] = count
-
-            status = np.zeros(cand.shape[0], dtype=np.int8)
-            tx_there = self._transmitting[cand]
-            status[tx_there] = _HALF_DUPLEX
-            lockable &= ~tx_there
-            locked = self._locked[cand]
-            already = locked >= 0
-            status[lockable & already] = _NOT_SYNCHRONISED
-            locks = lockable & ~already
-            locked[locks] = fid
-            self._locked[cand[locks]] = fid
-            if self.capture_threshold_db is not None:
-                self._capture(fid, cand, rx_dbm, lockable & already, locked, status)
-
-            interference = power - rx_mw
-            interference[count == 1] = 0.0
-            np.maximum(interference, 0.0, out=interference)
-            for other in self._on_air.values():
-                present = self._power_mw[other.links.receivers] - other.rx_power_mw
-                np.maximum(other.peak_interference_mw, present, out=other.peak_interference_mw)
-
-            now_busy = tx_there | (locked >= 0) | (power >= self._ed_mw)
-            busy[cand] = now_busy
-            touched = bool(np.count_nonzero(status))
-            turned_busy = (
-                cand[now_busy & ~was_busy & contending[cand]] if self._n_contending else _NONE
-            )
-
-        self._on_air[fid] = _OnAir(
-            frame, links, rx_dbm, rx_mw, status, interference, fade_db, touched
-        )
         if self.log is not None:
             self.log.add_frame(frame)
-        if turned_busy.shape[0]:
-            listeners = self._listeners
-            for j in turned_busy.tolist():
-                listener = listeners[j]
-                if listener is not None:
-                    listener.on_medium_busy(now)
+        if self._n_contending and turned_busy.shape[0]:
+            notify = turned_busy[self._contending[turned_busy]]
+            if notify.shape[0]:
+                listeners = self._listeners
+                windows = air.busy_window_s[notify].tolist()
+                for j, w in zip(notify.tolist(), windows, strict=True):
+                    listener = listeners[j]
+                    if listener is not None:
+                        listener.on_medium_busy(now, w)
 
-        end = self.env.timeout(airtime, value=fid)
+        end = self.env.timeout(airtime, value=(fid, frame, links, fade_db))
         end.callbacks.append(self._end_transmission)
-
-    def _capture(
-        self,
-        fid: int,
-        cand: IntArray,
-        rx_dbm: FloatArray,
-        contested: NDArray[np.bool_],
-        locked: NDArray[np.int64],
-        status: NDArray[np.int8],
-    ) -> None:
-        """Frame capture: re-lock receivers where the new frame is stronger by the threshold.
-
-        The frame they were decoding is then lost there as ``INTERFERENCE``.
-        """
-        margin_db = cast(float, self.capture_threshold_db)
-        for k in np.flatnonzero(contested).tolist():
-            old = self._on_air[int(locked[k])]
-            r = int(cand[k])
-            j = int(np.searchsorted(old.links.receivers, r))
-            if rx_dbm[k] >= old.rx_power_dbm[j] + margin_db:
-                if old.status[j] == 0:
-                    old.status[j] = _INTERFERENCE
-                    old.touched = True
-                status[k] = 0
-                locked[k] = fid
-                self._locked[r] = fid
 
     # --- transmission end ---------------------------------------------------------------------
 
     def _end_transmission(self, event: simpy.Event) -> None:
         now = self.env.now
-        on_air = self._on_air.pop(cast(int, event.value))
-        frame = on_air.frame
+        fid, frame, links, fade_db = cast(tuple[int, Frame, SenderLinks, FloatArray], event.value)
+        air = self.air
+        fr, turned_idle = air.finish(fid, now)
         s = frame.sender
-        links = on_air.links
-        cand = links.receivers
-        busy = self._busy
+        cand = fr.receivers
 
-        self._transmitting[s] = False
-        if not self._on_air and self.fast_paths:
-            # It was the only frame on air: the medium is empty again.
-            self._power_mw[cand] = 0.0
-            self._n_on_air[cand] = 0
-            self._locked[cand] = -1
-            turned_idle = cand[busy[cand] & self._contending[cand]] if self._n_contending else _NONE
-            busy[cand] = False
-            busy[s] = False
+        cbr = self.cbr
+        if not air.frames:
+            off = cand[cbr.busy[cand]]
         else:
-            was_busy = busy[cand]
-            power = self._power_mw[cand] - on_air.rx_power_mw
-            count = self._n_on_air[cand] - 1
-            power[count == 0] = 0.0
-            self._power_mw[cand] = power
-            self._n_on_air[cand] = count
-            locked = self._locked[cand]
-            mine = locked == frame.frame_id
-            locked[mine] = -1
-            self._locked[cand[mine]] = -1
-            now_busy = self._transmitting[cand] | (locked >= 0) | (power >= self._ed_mw)
-            busy[cand] = now_busy
-            busy[s] = self._locked[s] >= 0 or self._power_mw[s] >= self._ed_mw
-            turned_idle = (
-                cand[was_busy & ~now_busy & self._contending[cand]] if self._n_contending else _NONE
-            )
+            off = cand[
+                cbr.busy[cand] & (air.power_mw[cand] < self._cbr_mw) & ~air.transmitting[cand]
+            ]
+        if air.power_mw[s] < self._cbr_mw:
+            off = np.append(off, s)
+        if off.shape[0]:
+            cbr.turn_idle(off, now)
 
         outcome = self._reception.decide(
-            on_air.rx_power_dbm,
-            on_air.peak_interference_mw,
+            fr.rx_power_dbm,
+            fr.peak_interference_mw,
             frame.rate_mbps,
             frame.size_bytes,
             self._decision_rngs[s],
         )
-        cause = outcome.cause
-        if on_air.touched:
-            cause = np.array(cause, dtype=np.int8)
-            status = on_air.status
-            override = (status != 0) & (cause != _BELOW)
-            cause[override] = status[override]
-            decoded = cause == 0
-        else:
-            decoded = outcome.decoded
+        cause = combine_causes(
+            outcome.cause, fr.status, fr.touched, fr.rx_power_dbm >= self.cca_threshold_dbm
+        )
+        decoded = cause == 0
 
         if self.log is not None:
             rx_time = now + links.delay_s
             rx_time[~decoded] = np.nan
             self.log.add_receptions(
-                frame, cand, rx_time, cause, links.distance_m, on_air.rx_power_dbm, outcome.sinr_db
+                frame, cand, rx_time, cause, links.distance_m, fr.rx_power_dbm, outcome.sinr_db
             )
             out = links.out_of_range() if self.log.log_out_of_range else _NONE
             if out.shape[0]:
                 m = out.shape[0]
                 nan = np.full(m, np.nan)
-                below = np.full(m, _BELOW, dtype=np.int8)
-                out_dbm = links.all_mean_rx_dbm[out] + on_air.fade_db[out]
+                sen = np.full(m, SEN, dtype=np.int8)
+                out_dbm = links.all_mean_rx_dbm[out] + fade_db[out]
                 self.log.add_receptions(
-                    frame, out, nan, below, links.all_distance_m[out], out_dbm, nan
+                    frame, out, nan, sen, links.all_distance_m[out], out_dbm, nan
                 )
 
         if self.on_deliver is not None and np.count_nonzero(decoded):
@@ -461,9 +420,10 @@ class Medium:
         listener = self._listeners[s]
         if listener is not None:
             listener.on_tx_end(now)
-        if turned_idle.shape[0]:
+        if self._n_contending and turned_idle.shape[0]:
+            notify = turned_idle[self._contending[turned_idle]]
             listeners = self._listeners
-            for j in turned_idle.tolist():
+            for j in notify.tolist():
                 other = listeners[j]
                 if other is not None:
                     other.on_medium_idle(now)

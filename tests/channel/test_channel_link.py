@@ -37,7 +37,7 @@ def loop_friis_rician_threshold(
         im = math.sqrt(1 / (k + 1)) * y / math.sqrt(2)
         rx = tx_dbm + 10 * math.log10(path_gain) + 10 * math.log10(re * re + im * im)
         if rx < RATES[rate_mbps].sensitivity_dbm:
-            out.append((rx, False, 1))
+            out.append((rx, False, 3))  # PRO: below the rate sensitivity
         elif i_mw[j] > 0 and rx - 10 * math.log10(i_mw[j]) < capture_db:
             out.append((rx, False, 2))
         else:

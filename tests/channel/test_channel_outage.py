@@ -62,7 +62,7 @@ def monte_carlo_loss(
     rx_dbm = channel.rx_power_dbm(TX_DBM, np.full(n, distance_m), F_HZ, rng)
     outcome = channel.decide(rx_dbm, np.zeros(n), rate_mbps, 74, rng)
     lost = ~outcome.decoded
-    assert np.all(outcome.cause[lost] == LossCause.BELOW_SENSITIVITY)
+    assert np.all(outcome.cause[lost] == LossCause.PRO)
     return float(lost.mean())
 
 

@@ -49,9 +49,9 @@ def loop_threshold(
     out = []
     for p, i in zip(rx_dbm, i_mw, strict=True):
         if p < RATES[rate_mbps].sensitivity_dbm:
-            out.append((False, int(LossCause.BELOW_SENSITIVITY)))
+            out.append((False, int(LossCause.PRO)))
         elif i > 0 and p - 10 * math.log10(i) < capture_db:
-            out.append((False, int(LossCause.INTERFERENCE)))
+            out.append((False, int(LossCause.COL)))
         else:
             out.append((True, int(LossCause.NONE)))
     return out
@@ -63,20 +63,17 @@ def loop_sinr(
     u: list[float],
     rate_mbps: float,
     frame_bytes: int,
-    sensitivity_dbm: float,
 ) -> list[tuple[bool, int]]:
     noise_mw = BOLTZMANN * 290 * 10e6 * 1e3 * 10**0.7
     out = []
     for p_dbm, i, ui in zip(rx_dbm, i_mw, u, strict=True):
         p = 10 ** (p_dbm / 10)
-        if p_dbm < sensitivity_dbm:
-            out.append((False, int(LossCause.BELOW_SENSITIVITY)))
-        elif ui < loop_psr(rate_mbps, p / (noise_mw + i), 8 * frame_bytes):
+        if ui < loop_psr(rate_mbps, p / (noise_mw + i), 8 * frame_bytes):
             out.append((True, int(LossCause.NONE)))
         elif i > 0 and ui < loop_psr(rate_mbps, p / noise_mw, 8 * frame_bytes):
-            out.append((False, int(LossCause.INTERFERENCE)))
+            out.append((False, int(LossCause.COL)))
         else:
-            out.append((False, int(LossCause.BIT_ERRORS)))
+            out.append((False, int(LossCause.PRO)))
     return out
 
 
@@ -96,25 +93,23 @@ def test_threshold_vectorised_equals_loop(rate_mbps: float) -> None:
     got = model.decide(rx_dbm, i_mw, rate_mbps, 74, np.random.default_rng(0))
     want = loop_threshold(rx_dbm.tolist(), i_mw.tolist(), rate_mbps, snr_for_per_db(rate_mbps, 74))
     assert list(zip(got.decoded.tolist(), got.cause.tolist(), strict=True)) == want
-    assert {int(c) for c in got.cause} == {0, 1, 2}
+    assert {int(c) for c in got.cause} == {0, LossCause.PRO, LossCause.COL}
 
 
 @pytest.mark.parametrize("rate_mbps", RATES_MBPS)
 def test_sinr_vectorised_equals_loop(rate_mbps: float) -> None:
     rx_dbm, i_mw = random_inputs(int(rate_mbps * 10) + 1, 3000)
-    # With the standard's sensitivities the SNR at sync is 7–9 dB above the 10 % PER point, so
-    # noise-only bit errors need a lower sync threshold; put half the receivers near the PER
-    # edge of this rate (noise floor −96.98 dBm).
-    sensitivity_dbm = -99.0 if rate_mbps < 10 else -90.0
+    # No sensitivity cut: put half the receivers near the PER edge of this rate (noise floor
+    # −96.98 dBm), where noise alone loses frames (PRO).
     edge_dbm = -96.98 + snr_for_per_db(rate_mbps, 200) + np.linspace(-2.0, 2.0, rx_dbm.size)
     rx_dbm = np.where(np.arange(rx_dbm.size) % 2 == 0, rx_dbm, edge_dbm)
-    model = SinrReception(sensitivity_dbm=sensitivity_dbm)
+    model = SinrReception()
     got = model.decide(rx_dbm, i_mw, rate_mbps, 200, np.random.default_rng(99))
     u = np.random.default_rng(99).random(rx_dbm.size)
-    want = loop_sinr(rx_dbm.tolist(), i_mw.tolist(), u.tolist(), rate_mbps, 200, sensitivity_dbm)
+    want = loop_sinr(rx_dbm.tolist(), i_mw.tolist(), u.tolist(), rate_mbps, 200)
     got_pairs = list(zip(got.decoded.tolist(), got.cause.tolist(), strict=True))
     assert got_pairs == want
-    assert {c for _, c in want} == {0, 1, 2, 3}
+    assert {c for _, c in want} == {0, LossCause.PRO, LossCause.COL}
 
 
 def test_threshold_reports_signal_to_interference_ratio() -> None:
@@ -136,7 +131,7 @@ def test_threshold_ratio_and_types_when_a_fade_is_total() -> None:
     assert out.sinr_db[0] == math.inf
     assert out.sinr_db[1] == pytest.approx(10.0)
     assert out.sinr_db[2] == -math.inf
-    assert out.cause.tolist() == [LossCause.BELOW_SENSITIVITY, 0, LossCause.BELOW_SENSITIVITY]
+    assert out.cause.tolist() == [LossCause.PRO, 0, LossCause.PRO]
     assert out.cause.dtype == np.int8 and out.decoded.dtype == np.bool_
     assert out.decoded.tolist() == [False, True, False]
 
@@ -158,17 +153,16 @@ def test_below_sensitivity_takes_priority_over_interference() -> None:
     out = ThresholdReception().decide(
         np.array([-86.0, -84.0]), np.array([1e-6, 0.0]), 3.0, 74, np.random.default_rng(0)
     )
-    assert out.cause.tolist() == [LossCause.BELOW_SENSITIVITY, LossCause.NONE]
+    assert out.cause.tolist() == [LossCause.PRO, LossCause.NONE]
 
 
 @pytest.mark.parametrize(
     ("rate_mbps", "sensitivity"), [(3.0, -85), (9.0, -80), (18.0, -73), (27.0, -68)]
 )
-def test_sync_threshold_is_the_rate_sensitivity(rate_mbps: float, sensitivity: float) -> None:
-    assert ThresholdReception().sync_threshold_dbm(rate_mbps) == sensitivity
-    assert SinrReception().sync_threshold_dbm(rate_mbps) == sensitivity
-    assert ThresholdReception(sensitivity_dbm=-90.0).sync_threshold_dbm(rate_mbps) == -90.0
-    assert SinrReception(sensitivity_dbm=-95.0).sync_threshold_dbm(rate_mbps) == -95.0
+def test_rate_sensitivity_is_the_paper_table(rate_mbps: float, sensitivity: float) -> None:
+    assert ThresholdReception().rate_sensitivity_dbm(rate_mbps) == sensitivity
+    assert SinrReception().rate_sensitivity_dbm(rate_mbps) == sensitivity  # reference only
+    assert ThresholdReception(sensitivity_dbm=-90.0).rate_sensitivity_dbm(rate_mbps) == -90.0
 
 
 def test_sensitivity_override_changes_decisions() -> None:
@@ -182,12 +176,12 @@ def test_sensitivity_override_changes_decisions() -> None:
 def test_sinr_success_frequency_matches_psr() -> None:
     # One SINR where PSR ≈ 0.5 for 74 B at 9 Mbps; decoded fraction ~ Binomial(n, PSR).
     n = 100_000
-    model = SinrReception(sensitivity_dbm=-120.0)
+    model = SinrReception()
     snr_db = snr_for_per_db(9.0, 74, 0.5)
     rx = np.full(n, model.noise_dbm + snr_db)
     out = model.decide(rx, np.zeros(n), 9.0, 74, np.random.default_rng(3))
     assert abs(out.decoded.mean() - 0.5) < 4.5 * math.sqrt(0.25 / n)
-    assert set(out.cause[~out.decoded].tolist()) == {int(LossCause.BIT_ERRORS)}
+    assert set(out.cause[~out.decoded].tolist()) == {int(LossCause.PRO)}
     np.testing.assert_allclose(out.sinr_db, snr_db, atol=1e-9)
 
 

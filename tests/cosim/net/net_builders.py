@@ -47,12 +47,15 @@ def make_network(
     access_category: str | list[str] = "AC_BE",
     rate_mbps: float = 6.0,
     tx_power_dbm: float | np.ndarray = 20.0,
+    cca_threshold_dbm: float = -85.0,
     ed_threshold_dbm: float = -65.0,
+    cca_time_s: float = 8e-6,
+    rx_tx_turnaround_s: float = 2e-6,
     cutoff_dbm: float = -110.0,
     queue_limit: int = 16,
     log_out_of_range: bool = False,
     freq_hz: float = 5.9e9,
-    capture_threshold_db: float | None = None,
+    frame_capture_db: float | None = None,
 ) -> Network:
     """A medium and one station per row of ``positions_m`` (parked), all streams from ``seed``."""
     pos = np.asarray(positions_m, dtype=np.float64)
@@ -76,11 +79,14 @@ def make_network(
         power,
         link_rngs=streams[:n],
         decision_rngs=streams[n : 2 * n],
+        cca_threshold_dbm=cca_threshold_dbm,
         ed_threshold_dbm=ed_threshold_dbm,
+        cca_time_s=cca_time_s,
+        rx_tx_turnaround_s=rx_tx_turnaround_s,
+        frame_capture_db=frame_capture_db,
         cutoff_dbm=cutoff_dbm,
         log=log,
         on_deliver=deliver,
-        capture_threshold_db=capture_threshold_db,
     )
     acs = [access_category] * n if isinstance(access_category, str) else access_category
     stations = [

@@ -14,7 +14,6 @@ def random_run(
     duration_s: float = 4.0,
     rate_hz: float = 40.0,
     reception: str = "sinr",
-    fast_paths: bool = True,
 ) -> Network:
     """Stations scattered on 600 m × 40 m sending Poisson traffic of random sizes.
 
@@ -34,7 +33,6 @@ def random_run(
         tx_power_dbm=23.0,
         queue_limit=4,
     )
-    net.medium.fast_paths = fast_paths
     traffic = np.random.default_rng(seed + 2000)
     for i in range(n_stations):
         t = float(traffic.exponential(1.0 / rate_hz))

@@ -19,7 +19,10 @@ from cosim.net.edca import access_category
 from cosim.net.phy import SPEED_OF_LIGHT_MPS
 
 SAME_INSTANT_S = 1e-9
-LOCKED = {LossCause.NONE, LossCause.INTERFERENCE, LossCause.BIT_ERRORS}
+LOCKED = {LossCause.NONE, LossCause.COL, LossCause.PRO}
+"""Causes at a receiver that was locked on the frame for all of it."""
+CCA_DBM = -85.0
+WINDOW_BASE_S = 8e-6 + 2e-6
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +66,8 @@ def _power_at_mw(
 def test_the_run_is_busy_enough_to_mean_something(run: Any) -> None:
     _net, frames, rx = run
     causes = {LossCause(c) for c in np.unique(rx["cause"])}
-    assert {LossCause.NONE, LossCause.INTERFERENCE, LossCause.BELOW_SENSITIVITY} <= causes
-    assert {LossCause.HALF_DUPLEX, LossCause.NOT_SYNCHRONISED} <= causes
+    assert {LossCause.NONE, LossCause.COL, LossCause.SEN} <= causes
+    assert {LossCause.HALF_DUPLEX, LossCause.RXB} <= causes
     assert np.sum(frames["cause"] == LossCause.NONE) > 1000
 
 
@@ -107,56 +110,70 @@ def test_interference_and_sinr_equal_a_loop_over_overlapping_frames(run: Any) ->
 
 
 def test_no_station_transmits_while_it_senses_the_medium_busy(run: Any) -> None:
+    # Over the AIFS before each transmission the station was neither locked on a frame nor
+    # above energy detection, except for frames that began less than W = 10 µs + d/c before
+    # it transmitted (it could not have sensed them yet: those collide).
     net, frames, rx = run
     span, row, own = _index(frames, rx)
     ed_mw = 10.0 ** (net.medium.ed_threshold_dbm / 10.0)
-    checked = 0
+    checked = unseen = 0
     for f, (t, _end, s) in span.items():
         aifs = access_category(ACS[s % 4]).aifs_s
         lo, hi = t - aifs, t - SAME_INSTANT_S
-        # Own previous transmission ended at least AIFS earlier.
-        for g in own[s]:
+        for g in own[s]:  # its own previous transmission ended at least AIFS earlier
             if g != f and span[g][0] < t:
                 assert span[g][1] <= lo + 1e-12
+        seen = set()
         for g, (a, b, _sg) in span.items():
             if g == f or (g, s) not in row or not (a < hi and b > lo):
                 continue
-            # Never decoding (locked on) a frame during the AIFS before transmitting.
+            w = WINDOW_BASE_S + rx["distance_m"][row[(g, s)]] / SPEED_OF_LIGHT_MPS
+            if t - a < w:
+                unseen += 1
+                continue
+            seen.add(g)
             assert LossCause(rx["cause"][row[(g, s)]]) not in LOCKED, (f, g)
-        instants = [lo] + [a for g, (a, _b, _s) in span.items() if lo < a < hi]
+        instants = [lo] + [span[g][0] for g in seen if lo < span[g][0] < hi]
         for tau in instants:
-            assert _power_at_mw(s, tau, span, row, rx) < ed_mw, (f, tau)
+            power = sum(
+                10.0 ** (rx["rx_power_dbm"][row[(g, s)]] / 10.0)
+                for g in seen
+                if span[g][0] <= tau < span[g][1]
+            )
+            assert power < ed_mw, (f, tau)
         checked += 1
     assert checked == len(span)
+    assert unseen > 0  # the run has transmissions inside someone's collision window
 
 
-def test_half_duplex_and_synchronisation_causes_match_what_happened(run: Any) -> None:
+def test_causes_match_what_happened_at_each_receiver(run: Any) -> None:
+    # SEN iff below preamble detection; else HALF_DUPLEX iff the receiver transmitted during
+    # the frame; else RXB only if it was locked on an earlier frame still on the air; COL only
+    # with another frame overlapping there.
     _net, frames, rx = run
     span, row, own = _index(frames, rx)
-    sync_dbm = build("reception", "sinr", {}).sync_threshold_dbm(6.0)
     for (f, r), k in row.items():
         a, b, _s = span[f]
         cause = LossCause(rx["cause"][k])
         transmitted = any(span[h][0] < b and span[h][1] > a for h in own[r])
-        if cause is LossCause.BELOW_SENSITIVITY:
-            assert rx["rx_power_dbm"][k] < sync_dbm
+        if rx["rx_power_dbm"][k] < CCA_DBM:
+            assert cause is LossCause.SEN, (f, r)
             continue
-        assert rx["rx_power_dbm"][k] >= sync_dbm
-        # Half duplex iff it transmitted during the frame, unless it had already failed to
-        # synchronise at the frame's start (the first cause is kept).
-        if cause is LossCause.HALF_DUPLEX:
-            assert transmitted, (f, r)
-        elif transmitted:
-            assert cause is LossCause.NOT_SYNCHRONISED, (f, r)
-        if cause is LossCause.NOT_SYNCHRONISED:
-            # Already locked on another decodable frame that started earlier and was on air.
+        assert cause is not LossCause.SEN
+        assert (cause is LossCause.HALF_DUPLEX) == transmitted, (f, r)
+        if cause is LossCause.RXB:
             assert any(
                 g != f
                 and (g, r) in row
                 and span[g][0] <= a < span[g][1]
-                and rx["rx_power_dbm"][row[(g, r)]] >= sync_dbm
+                and rx["rx_power_dbm"][row[(g, r)]] >= CCA_DBM
+                and LossCause(rx["cause"][row[(g, r)]]) in LOCKED
                 for g in span
-            )
+            ), (f, r)
+        if cause is LossCause.COL:
+            assert any(
+                g != f and (g, r) in row and span[g][0] < b and span[g][1] > a for g in span
+            ), (f, r)
 
 
 def test_counters_agree_with_the_frame_table(run: Any) -> None:
@@ -174,13 +191,10 @@ def _assert_same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
-def test_same_seed_gives_identical_logs_and_the_shortcuts_change_nothing(run: Any) -> None:
+def test_same_seed_gives_identical_logs(run: Any) -> None:
     _net, frames, rx = run
     again = random_run(seed=42)
     _assert_same(frames, again.log.frames())
     _assert_same(rx, again.log.receptions())
-    general = random_run(seed=42, fast_paths=False)
-    _assert_same(frames, general.log.frames())
-    _assert_same(rx, general.log.receptions())
     other = random_run(seed=43, duration_s=0.5)
     assert not np.array_equal(other.log.frames()["tx_start_s"][:50], frames["tx_start_s"][:50])

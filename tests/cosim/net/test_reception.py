@@ -32,7 +32,7 @@ def test_parked_loss_ratio_equals_the_rician_outage_closed_form(k_factor: float)
     # One sender in the middle of 8 receivers at 150 m; mean power 5 dB above the sensitivity.
     radius_m, margin_db, rate_mbps, n_frames = 150.0, 5.0, 6.0, 2500
     friis = build("path_loss", "friis", {})
-    sensitivity_dbm = build("reception", "threshold", {}).sync_threshold_dbm(rate_mbps)
+    sensitivity_dbm = build("reception", "threshold", {}).rate_sensitivity_dbm(rate_mbps)
     mean_dbm = sensitivity_dbm + margin_db
     tx_dbm = mean_dbm - float(friis.gain_db(np.array([radius_m]), FREQ_HZ)[0])
     net = make_network(
@@ -48,14 +48,15 @@ def test_parked_loss_ratio_equals_the_rician_outage_closed_form(k_factor: float)
     rx = net.log.receptions()
     assert rx["receiver"].size == 8 * n_frames
     lost = rx["cause"] != LossCause.NONE
-    assert set(np.unique(rx["cause"][lost]).tolist()) == {LossCause.BELOW_SENSITIVITY}
-    g = 10.0 ** (-margin_db / 10.0)
-    p_out = float(stats.ncx2.cdf(2.0 * (k_factor + 1.0) * g, df=2, nc=2.0 * k_factor))
+    assert set(np.unique(rx["cause"][lost]).tolist()) == {LossCause.SEN, LossCause.PRO}
     n = lost.size
-    assert abs(lost.mean() - p_out) <= 4.0 * math.sqrt(p_out * (1.0 - p_out) / n), (
-        lost.mean(),
-        p_out,
-    )
+    # Lost: below the 6 Mbps sensitivity (5 dB margin); of which SEN: below the −85 dBm
+    # preamble detection (5 + 3 dB margin), the rest detected but not decodable (PRO).
+    for margin, observed in ((margin_db, lost), (margin_db + 3.0, rx["cause"] == LossCause.SEN)):
+        g = 10.0 ** (-margin / 10.0)
+        p_out = float(stats.ncx2.cdf(2.0 * (k_factor + 1.0) * g, df=2, nc=2.0 * k_factor))
+        tolerance = 4.0 * math.sqrt(p_out * (1.0 - p_out) / n)
+        assert abs(observed.mean() - p_out) <= tolerance, (margin, observed.mean(), p_out)
 
     # The logged powers are the mean plus the sender's fading stream, row k, column r (loop).
     fading = build("fading", "rician", {"k_factor": k_factor})
@@ -76,8 +77,8 @@ def test_parked_loss_ratio_equals_the_rician_outage_closed_form(k_factor: float)
 @pytest.mark.parametrize("reception", ["threshold", "sinr"])
 def test_hidden_stations_collide_at_the_receiver_between_them(reception: str) -> None:
     # A --300 m-- R --300 m-- B, free space to 100 m then exponent 4: R receives each at
-    # -76.9 dBm (20 dB SNR); A and B get -89 dBm from each other, 7 dB under the 6 Mbps sync
-    # threshold and far under energy detection, so neither defers to the other.
+    # -76.9 dBm (20 dB SNR); A and B get -89 dBm from each other, 4 dB under the −85 dBm
+    # preamble detection and far under energy detection, so neither defers to the other.
     pos = np.array([[0.0, 0.0], [300.0, 0.0], [600.0, 0.0]])
     net = make_network(
         pos,
@@ -101,13 +102,13 @@ def test_hidden_stations_collide_at_the_receiver_between_them(reception: str) ->
 
     assert cause(alone_a, 1) is LossCause.NONE
     assert cause(alone_b, 1) is LossCause.NONE
-    assert cause(alone_a, 2) is LossCause.BELOW_SENSITIVITY  # B never hears A
+    assert cause(alone_a, 2) is LossCause.SEN  # B never detects A
     fa, fb = a[0], b[0]
     assert fa is not None and fb is not None
     assert fa.backoff_slots == fb.backoff_slots == -1  # neither sensed the other
     assert fb.tx_start_s < fa.tx_end_s  # they overlap
-    assert cause(a, 1) is LossCause.INTERFERENCE
-    assert cause(b, 1) is LossCause.NOT_SYNCHRONISED
+    assert cause(a, 1) is LossCause.COL
+    assert cause(b, 1) is LossCause.RXB
 
 
 def test_a_much_stronger_frame_survives_a_weak_overlapping_one_under_the_threshold_model() -> None:
@@ -129,14 +130,14 @@ def test_a_much_stronger_frame_survives_a_weak_overlapping_one_under_the_thresho
 def test_frame_capture_switches_to_a_much_stronger_later_frame_only_when_enabled(
     capture_db: float | None,
 ) -> None:
-    # B is 10 dB stronger than A at R and hidden from A; B starts while R decodes A.
-    pos = np.array([[0.0, 0.0], [300.0, 0.0], [300.0 + 300.0 * 10 ** (-10 / 40), 0.0]])
+    # B is 10 dB stronger than A at R and hidden from A (−87.4 dBm); B starts while R decodes A.
+    pos = np.array([[0.0, 0.0], [350.0, 0.0], [350.0 + 350.0 * 10 ** (-10 / 40), 0.0]])
     net = make_network(
         pos,
         path_loss=("log_distance", STEEP),
         rate_mbps=6.0,
         tx_power_dbm=30.0,
-        capture_threshold_db=capture_db,
+        frame_capture_db=capture_db,
     )
     a = net.send_at(0.3, 0)
     b = net.send_at(0.3 + 20e-6, 2)
@@ -147,11 +148,13 @@ def test_frame_capture_switches_to_a_much_stronger_later_frame_only_when_enabled
     at_r = rx["receiver"] == 1
     cause_a = rx["cause"][at_r & (rx["frame_id"] == fa.frame_id)][0]
     cause_b = rx["cause"][at_r & (rx["frame_id"] == fb.frame_id)][0]
-    assert cause_a == LossCause.INTERFERENCE
+    assert cause_a == LossCause.COL
     if capture_db is not None and capture_db <= 10.0:
-        assert cause_b == LossCause.NONE  # re-locked on B: SIR +10 dB beats 3.1 dB at 6 Mbps
+        assert (
+            cause_b == LossCause.NONE
+        )  # re-locked on B: SIR +10 dB beats the 6 Mbps capture threshold
     else:
-        assert cause_b == LossCause.NOT_SYNCHRONISED
+        assert cause_b == LossCause.RXB
 
 
 def test_stations_beyond_the_cutoff_are_neither_receivers_nor_interferers() -> None:
@@ -166,7 +169,7 @@ def test_stations_beyond_the_cutoff_are_neither_receivers_nor_interferers() -> N
         rx = net.log.receptions()
         if log_out:
             assert rx["receiver"].tolist() == [1, 2]
-            assert rx["cause"][1] == LossCause.BELOW_SENSITIVITY
+            assert rx["cause"][1] == LossCause.SEN
             assert rx["rx_power_dbm"][1] == pytest.approx(far_dbm, abs=1e-9)
             assert rx["distance_m"][1] == 5000.0
         else:
@@ -223,6 +226,5 @@ def test_positions_are_read_once_per_frame_and_checked() -> None:
     assert all(r == 1 and t == now for r, t, now in received)
 
     pos = np.zeros((3, 2))
-    stations[1].send(74)
     with pytest.raises(ValueError, match=r"shape \(2, 2\)"):
-        env.run(until=2.0)
+        stations[1].send(74)  # immediate access: on the air (and positions read) at once
