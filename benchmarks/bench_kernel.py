@@ -25,6 +25,7 @@ frame through a station's MAC on an always-idle medium, and one timer like the M
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from pathlib import Path
 from typing import cast
@@ -42,7 +43,7 @@ from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.net.edca import access_category
 from cosim.net.frames import Frame, FrameLog
 from cosim.net.links import FadingDraws
-from cosim.net.medium import Medium
+from cosim.net.medium import CarrierSense, Medium
 from cosim.net.phy import SPEED_OF_LIGHT_MPS, airtime_s
 from cosim.net.station import Station
 
@@ -122,7 +123,10 @@ def network_run(trace_world: TraceWorld, scenario: Scenario) -> tuple[float, int
         tx_power_dbm=np.full(n, radio.tx_power_dbm),
         link_rngs=streams.generators(Purpose.LINK_FADING, n),
         decision_rngs=streams.generators(Purpose.RX_DECISION, n),
+        cca_threshold_dbm=radio.cca_threshold_dbm,
         ed_threshold_dbm=radio.ed_threshold_dbm,
+        cca_time_s=radio.cca_time_s,
+        rx_tx_turnaround_s=radio.rx_tx_turnaround_s,
         cutoff_dbm=radio.cutoff_dbm,
         log=FrameLog(log_out_of_range=True),
         on_deliver=consume,
@@ -211,6 +215,7 @@ class _IdleMedium:
     """Just enough of a medium for one station: always idle, frames vanish on start."""
 
     n_stations = 1
+    active = np.ones(1, dtype=bool)
 
     def __init__(self, env: simpy.Environment) -> None:
         self.env = env
@@ -222,9 +227,16 @@ class _IdleMedium:
     def airtime_s(self, size_bytes: int, rate_mbps: float) -> float:
         return airtime_s(size_bytes, rate_mbps)
 
-    def new_frame(self, sender: int, size_bytes: int, rate_mbps: float, payload: object) -> Frame:
+    def new_frame(
+        self,
+        sender: int,
+        size_bytes: int,
+        rate_mbps: float,
+        payload: object,
+        tx_power_dbm: float | None = None,
+    ) -> Frame:
         self._next_id += 1
-        return Frame(self._next_id, sender, size_bytes, rate_mbps, payload, self.env.now)
+        return Frame(self._next_id, sender, size_bytes, rate_mbps, payload, self.env.now, 20.0)
 
     def record_drop(self, frame: Frame) -> None:
         pass
@@ -234,6 +246,9 @@ class _IdleMedium:
 
     def is_busy(self, index: int) -> bool:
         return False
+
+    def carrier_sense(self, index: int) -> CarrierSense:
+        return CarrierSense(False, 0.0, 0.0, -math.inf)
 
     def start_transmission(self, frame: Frame) -> None:
         pass

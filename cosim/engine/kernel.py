@@ -224,6 +224,14 @@ class Simulation:
         gain = self.path_loss.gain_db(d, self.scenario.radio.frequency_hz)
         return self.scenario.radio.tx_power_dbm + np.asarray(gain, dtype=float)
 
+    def channel_busy(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """CBR per station and 100 ms window (N, K) and carrier-sense busy time (s, shape (N,))
+        up to now; ``None`` for the ideal link (no medium)."""
+        medium = getattr(self, "medium", None)
+        if medium is None:
+            return None
+        return medium.cbr.ratios(self.env.now), medium.busy_time_s()
+
     @property
     def sensitivity_dbm(self) -> float:
         """The reception model's sensitivity at the scenario's rate (dBm)."""

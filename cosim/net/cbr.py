@@ -131,3 +131,16 @@ def cbr_summary(
         "all_stations": stats(ratios.ravel()),
         "per_station": {name: stats(ratios[i]) for i, name in enumerate(names)},
     }
+
+
+def cbr_columns(ratios: FloatArray, window_s: float = CBR_WINDOW_S) -> dict[str, NDArray[Any]]:
+    """The CBR time series as columns (one row per station and window, window-major).
+
+    Returns ``station`` (index), ``window_start_s`` (s) and ``cbr`` (0..1), shape (n·K,) each.
+    """
+    n, k = ratios.shape
+    return {
+        "window_start_s": np.repeat(np.arange(k) * window_s, n),
+        "station": np.tile(np.arange(n), k),
+        "cbr": ratios.T.ravel(),
+    }

@@ -62,7 +62,15 @@ class IdealNetwork:
         now = self.env.now
         airtime = airtime_s(size_bytes, rate_mbps)
         frame = Frame(
-            self._next_id, sender, size_bytes, rate_mbps, payload, now, now, now + airtime
+            self._next_id,
+            sender,
+            size_bytes,
+            rate_mbps,
+            payload,
+            now,
+            tx_power_dbm=self.tx_power_dbm,
+            tx_start_s=now,
+            tx_end_s=now + airtime,
         )
         self._next_id += 1
         positions = self.positions_m()
@@ -101,7 +109,7 @@ class IdealStation:
         self.counters = StationCounters()
 
     def send(self, size_bytes: int, payload: object = None) -> Frame:
-        """Transmit a frame now."""
+        """Transmit a frame now (at the station's rate and the network's power)."""
         self.counters.queued += 1
         self.counters.transmitted += 1
         return self.network.transmit(self.index, size_bytes, self.rate_mbps, payload)

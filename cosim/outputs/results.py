@@ -12,6 +12,7 @@ import numpy as np
 import tomli_w
 
 from channel.protocols import LossCause
+from cosim.net.cbr import cbr_columns, cbr_summary
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
 from cosim.outputs.link_stats import link_summary
@@ -59,6 +60,15 @@ def build_summary(done: CompletedRun) -> dict[str, Any]:
         ],
         "links": link_summary(sim.log.receptions(), sim.names),
     }
+    busy = sim.channel_busy()
+    if busy is not None:
+        ratios, busy_time_s = busy
+        summary["channel_busy_ratio"] = cbr_summary(ratios, sim.names)
+        elapsed_s = max(sim.env.now, 1e-12)
+        summary["carrier_sense_busy"] = {
+            name: {"busy_s": float(t), "fraction": float(t) / elapsed_s}
+            for name, t in zip(sim.names, busy_time_s.tolist(), strict=True)
+        }
     if done.bank is not None:
         metrics, _ = done.bank.evaluate()
         summary["detection"] = metrics
@@ -86,6 +96,9 @@ def write_run(
     receptions = sim.log.receptions()
     write_csv(out_dir / "frames.csv", with_cause_names(receptions))
     write_csv(out_dir / "transmissions.csv", sim.log.frames())
+    busy = sim.channel_busy()
+    if busy is not None:
+        write_csv(out_dir / "cbr.csv", with_names(cbr_columns(busy[0]), sim.names, "station"))
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
     if plots:
         plot_communication(

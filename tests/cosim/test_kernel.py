@@ -14,7 +14,6 @@ from channel.protocols import LossCause
 from cosim.api import run
 from cosim.config.scenario import load_scenario
 from cosim.engine.kernel import Simulation
-from cosim.net.edca import access_category
 from cosim.net.phy import airtime_s
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -75,7 +74,7 @@ def test_parked_loss_ratio_equals_rician_closed_form(k_factor: float) -> None:
     rec = sim.log.receptions()
     n = rec["rx_time_s"].size
     assert n >= 11_900  # 2 links × 10 Hz × 600 s, less the last frames still on air
-    assert set(np.unique(rec["cause"])) <= {LossCause.NONE, LossCause.BELOW_SENSITIVITY}
+    assert set(np.unique(rec["cause"])) <= {LossCause.NONE, LossCause.SEN, LossCause.PRO}
     expected = rician_outage(k_factor, 10 ** (-margin_db / 10))
     tolerance = 4.5 * math.sqrt(expected * (1 - expected) / n)  # 4.5 binomial standard errors
     assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
@@ -100,7 +99,9 @@ def test_parked_loss_ratio_equals_nakagami_closed_form(tmp_path: Path, m: float)
     assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
 
 
-def test_uncontended_delay_is_aifs_airtime_and_propagation(tmp_path: Path) -> None:
+def test_uncontended_delay_is_airtime_and_propagation(tmp_path: Path) -> None:
+    # Beacons 100 ms apart find the medium idle for far longer than AIFS: immediate access,
+    # sent at once (docs/mac-phy.md), so the delay is airtime + d/c.
     path = tmp_path / "no_fading.toml"
     path.write_text(
         '[scenario]\nduration_s = 10\n[channel]\nfading = "none"\n'
@@ -111,8 +112,7 @@ def test_uncontended_delay_is_aifs_airtime_and_propagation(tmp_path: Path) -> No
     rec = sim.log.receptions()
     ok = ~np.isnan(rec["rx_time_s"])
     delay = rec["rx_time_s"][ok] - rec["created_s"][ok]
-    aifs = access_category(sim.scenario.radio.access_category).aifs_s
-    expected = aifs + airtime_s(74, 18.0) + 150.0 / C_MPS
+    expected = airtime_s(74, 18.0) + 150.0 / C_MPS
     np.testing.assert_allclose(delay, expected, rtol=0, atol=1e-12)
 
 
