@@ -6,9 +6,12 @@ counted as busy: the radio cannot measure the channel then, and ETSI's CBR is th
 time the channel is in use as seen by that station). CBR of window ``k`` is the busy time in
 ``[k·T, (k+1)·T)`` divided by ``T`` (``T`` = 100 ms).
 
-The tracker is updated only at busy/idle transitions, with index arrays, so its cost per frame
-is a few NumPy calls on the frame's receivers; busy intervals are added to a (stations × windows)
-matrix that grows by doubling.
+The tracker is updated only at busy/idle transitions, with index arrays; busy intervals are
+added to a (stations × windows) matrix that grows by doubling. A frame alone on the air (the
+common case) costs one array operation at its end: the medium hands over the stations it made
+busy at its start (:meth:`BusyRatioTracker.busy_alone`) and they all turn idle at its end
+(:meth:`BusyRatioTracker.idle_alone`); the per-station state is written only when a second
+frame overlaps it (:meth:`BusyRatioTracker.materialize`).
 """
 
 from __future__ import annotations
@@ -46,26 +49,74 @@ class BusyRatioTracker:
         self.n = n
         self.window_s = float(window_s)
         self.busy = np.zeros(n, dtype=bool)
+        """Busy stations (valid once :meth:`materialize` has run)."""
         self.since_s = np.zeros(n)
         self._acc = np.zeros((n, 64))
+        self._alone: tuple[int, IntArray, float] | None = None
+
+    def busy_alone(self, sender: int, stations: IntArray, now_s: float) -> None:
+        """A frame starts on an idle channel: ``sender`` and ``stations`` are busy from now."""
+        self._alone = (sender, stations, now_s)
+
+    def idle_alone(self, now_s: float) -> None:
+        """That frame ends with nothing else having started: they all turn idle now."""
+        alone = self._alone
+        if alone is None:
+            raise RuntimeError("idle_alone() without busy_alone()")
+        sender, stations, start_s = alone
+        self._alone = None
+        w = self.window_s
+        k = int(now_s // w)
+        if int(start_s // w) == k and k < self._acc.shape[1]:
+            acc = self._acc
+            acc[stations, k] += now_s - start_s
+            acc[sender, k] += now_s - start_s
+        else:
+            self._add_same(np.append(stations, sender), start_s, now_s)
+
+    def materialize(self) -> None:
+        """Write a pending :meth:`busy_alone` into the per-station state."""
+        alone = self._alone
+        if alone is not None:
+            sender, stations, start_s = alone
+            self._alone = None
+            self.busy[stations] = True
+            self.since_s[stations] = start_s
+            self.busy[sender] = True
+            self.since_s[sender] = start_s
 
     def turn_busy(self, stations: IntArray, now_s: float) -> None:
         """Mark ``stations`` (currently idle) busy from ``now_s``."""
+        self.materialize()
         self.busy[stations] = True
         self.since_s[stations] = now_s
 
     def turn_idle(self, stations: IntArray, now_s: float) -> None:
         """Mark ``stations`` (currently busy) idle from ``now_s``, adding their busy interval."""
+        self.materialize()
         self.busy[stations] = False
         self._add(stations, self.since_s[stations], now_s)
 
-    def _add(self, stations: IntArray, start_s: FloatArray, end_s: float) -> None:
-        w = self.window_s
-        k_end = int(end_s // w)
+    def _grow(self, k_end: int) -> None:
         if k_end >= self._acc.shape[1]:
             grown = np.zeros((self.n, max(k_end + 1, 2 * self._acc.shape[1])))
             grown[:, : self._acc.shape[1]] = self._acc
             self._acc = grown
+
+    def _add_same(self, stations: IntArray, start_s: float, end_s: float) -> None:
+        """Add ``[start_s, end_s)`` to every station of ``stations``."""
+        w = self.window_s
+        k_start, k_end = int(start_s // w), int(end_s // w)
+        self._grow(k_end)
+        if k_start == k_end:
+            self._acc[stations, k_end] += end_s - start_s
+        else:
+            self._add(stations, np.full(stations.shape[0], start_s), end_s)
+
+    def _add(self, stations: IntArray, start_s: FloatArray, end_s: float) -> None:
+        w = self.window_s
+        k_end = int(end_s // w)
+        self._grow(k_end)
         k_start = (start_s // w).astype(np.intp)
         same = k_start == k_end
         self._acc[stations[same], k_end] += end_s - start_s[same]
@@ -86,10 +137,13 @@ class BusyRatioTracker:
         Busy intervals still open at ``end_s`` are counted up to it (the state is not changed).
         """
         k = math.floor(end_s / self.window_s + 1e-9)
-        open_ = np.flatnonzero(self.busy)
-        saved = self._acc
+        saved, saved_alone = self._acc, self._alone
         self._acc = saved.copy()
         try:
+            if saved_alone is not None:
+                sender, stations, start_s = saved_alone
+                self._add_same(np.append(stations, sender), start_s, end_s)
+            open_ = np.flatnonzero(self.busy)
             if open_.shape[0]:
                 self._add(open_, self.since_s[open_], end_s)
             acc = self._acc

@@ -47,6 +47,8 @@ class SenderLinks:
     distance_m, delay_s, mean_rx_dbm, mean_rx_mw : ndarray, shape (n,)
         Distance (m), propagation delay d/c (s) and mean received power before fading (dBm,
         and mW) of the candidates.
+    window_s : ndarray, shape (n,)
+        Collision window ``cca_time + rx_tx_turnaround + d/c`` of each candidate (s).
     all_distance_m, all_mean_rx_dbm : ndarray, shape (N,)
         The same for every station (the sender's own entry is meaningless).
     within : ndarray of bool, shape (N,)
@@ -61,6 +63,7 @@ class SenderLinks:
     delay_s: FloatArray
     mean_rx_dbm: FloatArray
     mean_rx_mw: FloatArray
+    window_s: FloatArray
     all_distance_m: FloatArray
     all_mean_rx_dbm: FloatArray
     within: NDArray[np.bool_]
@@ -97,6 +100,8 @@ class LinkTable:
         Mean received power (dBm) below which a station is not a candidate receiver.
     min_distance_m : float
         Distances are clamped to at least this (m) before path loss.
+    window_base_s : float
+        CCA time + RX/TX turnaround (s), to which each link's d/c is added.
     """
 
     def __init__(
@@ -107,7 +112,9 @@ class LinkTable:
         n_stations: int,
         cutoff_dbm: float,
         min_distance_m: float,
+        window_base_s: float = 0.0,
     ) -> None:
+        self._window_base_s = window_base_s
         self._positions_m = positions_m
         self._path_loss = path_loss
         self._freq_hz = freq_hz
@@ -167,13 +174,15 @@ class LinkTable:
         cand = np.flatnonzero(within)
         cand_dist = dist[cand]
         cand_dbm = mean_dbm[cand]
+        delay = cand_dist / SPEED_OF_LIGHT_MPS
         found = SenderLinks(
             sender,
             cand,
             cand_dist,
-            cand_dist / SPEED_OF_LIGHT_MPS,
+            delay,
             cand_dbm,
             np.power(10.0, cand_dbm / 10.0),
+            delay + self._window_base_s,
             dist,
             mean_dbm,
             within,

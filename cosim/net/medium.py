@@ -208,7 +208,13 @@ class Medium:
         self.log = log
         self.on_deliver = on_deliver
         self._links = LinkTable(
-            positions_m, path_loss, self.freq_hz, n, self.cutoff_dbm, self.min_distance_m
+            positions_m,
+            path_loss,
+            self.freq_hz,
+            n,
+            self.cutoff_dbm,
+            self.min_distance_m,
+            self.window_base_s,
         )
         self._fading = FadingDraws(fading, list(link_rngs), n)
         self._reception = as_reception_model(reception)
@@ -218,6 +224,11 @@ class Medium:
         self.cbr = BusyRatioTracker(n, cbr_window_s)
         """Channel busy ratio per station and window."""
         self._cbr_mw = 10.0 ** (float(cbr_threshold_dbm) / 10.0)
+        self._ed_implies_detection = ed_threshold_dbm >= cca_threshold_dbm
+        self._cbr_is_detection = self._ed_implies_detection and (
+            cbr_threshold_dbm == cca_threshold_dbm
+        )
+        """A frame alone on the air then makes CBR busy exactly where it makes CCA busy."""
         self.active = np.ones(n, dtype=bool)
         """Stations that may send, receive and interfere (:meth:`set_active`)."""
         self._contending = np.zeros(n, dtype=bool)
@@ -336,18 +347,19 @@ class Medium:
         rx_mw = links.mean_rx_mw * zeta[cand]
         air = self.air
         empty = not air.frames
-        window = links.delay_s + self.window_base_s
-        turned_busy = air.begin(fid, s, cand, rx_dbm, rx_mw, window, now)
-
+        turned_busy = air.begin(fid, s, cand, rx_dbm, rx_mw, links.window_s, now)
         cbr = self.cbr
-        if not cbr.busy[s]:
-            cbr.turn_busy(np.array([s], dtype=np.intp), now)
         if empty:
-            on = cand[rx_mw >= self._cbr_mw]
+            # Alone on an idle channel: the stations at or above the CBR threshold.
+            busy_cbr = turned_busy if self._cbr_is_detection else cand[rx_mw >= self._cbr_mw]
+            cbr.busy_alone(s, busy_cbr, now)
         else:
+            cbr.materialize()
             on = cand[(air.power_mw[cand] >= self._cbr_mw) & ~cbr.busy[cand]]
-        if on.shape[0]:
-            cbr.turn_busy(on, now)
+            if not cbr.busy[s]:
+                on = np.append(on, s)
+            if on.shape[0]:
+                cbr.turn_busy(on, now)
 
         if self.log is not None:
             self.log.add_frame(frame)
@@ -370,21 +382,23 @@ class Medium:
         now = self.env.now
         fid, frame, links, fade_db = cast(tuple[int, Frame, SenderLinks, FloatArray], event.value)
         air = self.air
-        fr, turned_idle = air.finish(fid, now)
+        fr, turned_idle, _sender_idle = air.finish(fid, now)
         s = frame.sender
         cand = fr.receivers
 
         cbr = self.cbr
-        if not air.frames:
-            off = cand[cbr.busy[cand]]
+        if fr.alone:
+            cbr.idle_alone(now)
         else:
-            off = cand[
-                cbr.busy[cand] & (air.power_mw[cand] < self._cbr_mw) & ~air.transmitting[cand]
-            ]
-        if air.power_mw[s] < self._cbr_mw:
-            off = np.append(off, s)
-        if off.shape[0]:
-            cbr.turn_idle(off, now)
+            busy_cbr = cbr.busy[cand]
+            if air.frames:
+                busy_cbr &= air.power_mw[cand] < self._cbr_mw
+                busy_cbr &= ~air.transmitting[cand]
+            off = cand[busy_cbr]
+            if air.power_mw[s] < self._cbr_mw:
+                off = np.append(off, s)
+            if off.shape[0]:
+                cbr.turn_idle(off, now)
 
         outcome = self._reception.decide(
             fr.rx_power_dbm,
@@ -393,9 +407,13 @@ class Medium:
             frame.size_bytes,
             self._decision_rngs[s],
         )
-        cause = combine_causes(
-            outcome.cause, fr.status, fr.touched, fr.rx_power_dbm >= self.cca_threshold_dbm
+        n = cand.shape[0]
+        all_detected = (
+            fr.turned_busy.shape[0] == n
+            if fr.alone and self._ed_implies_detection
+            else bool(np.count_nonzero(fr.detected) == n)
         )
+        cause = combine_causes(outcome.cause, fr.status, fr.touched, fr.detected, all_detected)
         decoded = cause == 0
 
         if self.log is not None:

@@ -57,6 +57,14 @@ class AirFrame:
         Peak summed power of the other frames present while this one was on the air (mW).
     touched : bool
         Whether ``status`` holds any non-zero entry.
+    detected : ndarray of bool
+        Received power ≥ the detection threshold.
+    start_s : float
+        When it went on the air (s).
+    turned_busy : ndarray of intp
+        Stations whose carrier sense it turned busy at its start (sender excluded).
+    alone : bool
+        Nothing else was on the air at its start and nothing else began during it.
     """
 
     frame_id: int
@@ -67,6 +75,10 @@ class AirFrame:
     status: CauseArray
     peak_interference_mw: FloatArray
     touched: bool
+    detected: NDArray[np.bool_]
+    start_s: float
+    turned_busy: IntArray
+    alone: bool
 
 
 class OnAirState:
@@ -135,13 +147,14 @@ class OnAirState:
         s = sender
         if self.transmitting[s]:
             raise ValueError(f"station {s} started a transmission while transmitting")
-        if not self.frames:
-            turned = self._begin_on_empty(receivers, rx_power_dbm, rx_power_mw, frame_id)
+        alone = not self.frames
+        if alone:
+            turned, detected = self._begin_on_empty(receivers, rx_power_dbm, rx_power_mw, frame_id)
             status = np.zeros(receivers.shape[0], dtype=np.int8)
             interference = np.zeros(receivers.shape[0])
             touched = False
         else:
-            turned, status, interference = self._begin_general(
+            turned, detected, status, interference = self._begin_general(
                 frame_id, s, receivers, rx_power_dbm, rx_power_mw
             )
             touched = bool(np.count_nonzero(status))
@@ -155,13 +168,24 @@ class OnAirState:
             self.busy_edge_s[who] = now_s
             self.busy_window_s[who] = window_s[turned]
         self.frames[frame_id] = AirFrame(
-            frame_id, s, receivers, rx_power_dbm, rx_power_mw, status, interference, touched
+            frame_id,
+            s,
+            receivers,
+            rx_power_dbm,
+            rx_power_mw,
+            status,
+            interference,
+            touched,
+            detected,
+            now_s,
+            who,
+            alone,
         )
         return who
 
     def _begin_on_empty(
         self, cand: IntArray, rx_dbm: FloatArray, rx_mw: FloatArray, frame_id: int
-    ) -> NDArray[np.bool_]:
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """Nothing else on the air: nobody transmits, is locked or has power present."""
         self.power_mw[cand] = rx_mw
         self.n_on_air[cand] = 1
@@ -169,11 +193,11 @@ class OnAirState:
         self.locked[cand[detect]] = frame_id
         now_busy = detect if self._ed_implies_detect else (detect | (rx_mw >= self.ed_mw))
         self.busy[cand] = now_busy
-        return now_busy
+        return now_busy, detect
 
     def _begin_general(
         self, fid: int, s: int, cand: IntArray, rx_dbm: FloatArray, rx_mw: FloatArray
-    ) -> tuple[NDArray[np.bool_], CauseArray, FloatArray]:
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_], CauseArray, FloatArray]:
         # The sender stops decoding whatever it was locked on (it transmits within the
         # collision window) and every frame on air that reaches it is lost there: HALF_DUPLEX
         # takes precedence over RXB and capture.
@@ -181,6 +205,7 @@ class OnAirState:
         for other in self.frames.values():
             r = other.receivers
             k = int(np.searchsorted(r, s))
+            other.alone = False
             if k < r.shape[0] and r[k] == s:
                 other.status[k] = HALF_DUPLEX
                 other.touched = True
@@ -194,7 +219,8 @@ class OnAirState:
         status = np.zeros(cand.shape[0], dtype=np.int8)
         tx_there = self.transmitting[cand]
         status[tx_there] = HALF_DUPLEX
-        detect = (rx_dbm >= self.cca_threshold_dbm) & ~tx_there
+        detected = rx_dbm >= self.cca_threshold_dbm
+        detect = detected & ~tx_there
         locked = self.locked[cand]
         already = locked >= 0
         contested = detect & already
@@ -214,7 +240,7 @@ class OnAirState:
 
         now_busy = tx_there | (locked >= 0) | (power >= self.ed_mw)
         busy[cand] = now_busy
-        return now_busy & ~was_busy, status, interference
+        return now_busy & ~was_busy, detected, status, interference
 
     def _capture(
         self,
@@ -241,44 +267,59 @@ class OnAirState:
 
     # --- end -----------------------------------------------------------------------------------
 
-    def finish(self, frame_id: int, now_s: float) -> tuple[AirFrame, IntArray]:
-        """Take a frame off the air now; return it and the stations whose carrier sense turned
-        idle (the sender included if it did)."""
+    def finish(self, frame_id: int, now_s: float) -> tuple[AirFrame, IntArray, bool]:
+        """Take a frame off the air now.
+
+        Returns the frame, the stations whose carrier sense turned idle (sender excluded) and
+        whether the sender's did.
+        """
         fr = self.frames.pop(frame_id)
         s = fr.sender
         cand = fr.receivers
         busy = self.busy
         self.transmitting[s] = False
-        if not self.frames:
-            # It was the only frame on air: the medium is empty again.
+        if fr.alone:
+            # Alone on the air all along: exactly the stations it made busy turn idle, all
+            # busy since its start.
             self.power_mw[cand] = 0.0
             self.n_on_air[cand] = 0
             self.locked[cand] = -1
-            idle = cand[busy[cand]]
-            busy[cand] = False
+            idle = fr.turned_busy
+            busy[idle] = False
+            self.busy_time_s[idle] += now_s - fr.start_s
+            self.idle_since_s[idle] = now_s
             sender_idle = True
         else:
-            was_busy = busy[cand]
-            power = self.power_mw[cand] - fr.rx_power_mw
-            count = self.n_on_air[cand] - 1
-            power[count == 0] = 0.0
-            self.power_mw[cand] = power
-            self.n_on_air[cand] = count
-            locked = self.locked[cand]
-            mine = locked == frame_id
-            locked[mine] = -1
-            self.locked[cand[mine]] = -1
-            now_busy = self.transmitting[cand] | (locked >= 0) | (power >= self.ed_mw)
-            busy[cand] = now_busy
-            idle = cand[was_busy & ~now_busy]
-            sender_idle = not (self.locked[s] >= 0 or self.power_mw[s] >= self.ed_mw)
+            if not self.frames:
+                self.power_mw[cand] = 0.0
+                self.n_on_air[cand] = 0
+                self.locked[cand] = -1
+                idle = cand[busy[cand]]
+                busy[cand] = False
+                sender_idle = True
+            else:
+                was_busy = busy[cand]
+                power = self.power_mw[cand] - fr.rx_power_mw
+                count = self.n_on_air[cand] - 1
+                power[count == 0] = 0.0
+                self.power_mw[cand] = power
+                self.n_on_air[cand] = count
+                locked = self.locked[cand]
+                mine = locked == frame_id
+                locked[mine] = -1
+                self.locked[cand[mine]] = -1
+                now_busy = self.transmitting[cand] | (locked >= 0) | (power >= self.ed_mw)
+                busy[cand] = now_busy
+                idle = cand[was_busy & ~now_busy]
+                sender_idle = not (self.locked[s] >= 0 or self.power_mw[s] >= self.ed_mw)
+            if idle.shape[0]:
+                self.busy_time_s[idle] += now_s - self.busy_edge_s[idle]
+                self.idle_since_s[idle] = now_s
         if sender_idle:
             busy[s] = False
-            idle = np.append(idle, s) if idle.shape[0] else np.array([s], dtype=np.intp)
-        if idle.shape[0]:
-            self.busy_time_s[idle] += now_s - self.busy_edge_s[idle]
-            self.idle_since_s[idle] = now_s
-        return fr, idle
+            self.busy_time_s[s] += now_s - self.busy_edge_s[s]
+            self.idle_since_s[s] = now_s
+        return fr, idle, sender_idle
 
     def busy_time_until(self, now_s: float) -> FloatArray:
         """Carrier-sense busy time of every station from the start to ``now_s`` (s), shape (n,)."""
@@ -292,6 +333,7 @@ def combine_causes(
     status: CauseArray,
     touched: bool,
     detected: NDArray[np.bool_],
+    all_detected: bool = False,
 ) -> CauseArray:
     """Final cause per receiver, by :data:`channel.protocols.LOSS_PRECEDENCE`.
 
@@ -305,17 +347,22 @@ def combine_causes(
         Whether ``status`` has any non-zero entry (skips its work when not).
     detected : ndarray of bool, shape (n,)
         Received power ≥ the preamble-detection threshold; elsewhere the cause is ``SEN``.
+    all_detected : bool
+        The caller knows every entry of ``detected`` is true (skips its work).
 
     Returns
     -------
     ndarray of int8, shape (n,)
         SEN, else HALF_DUPLEX, else RXB, else PRO, else COL, else NONE.
     """
+    if not touched and all_detected:
+        return np.asarray(model_cause, dtype=np.int8)
     cause = np.array(model_cause, dtype=np.int8)
     if touched:
         mac = (status == HALF_DUPLEX) | (status == RXB)
         cause[mac] = status[mac]
         captured = (status == COL) & (cause == 0)
         cause[captured] = COL
-    cause[~detected] = SEN
+    if not all_detected:
+        cause[~detected] = SEN
     return cause

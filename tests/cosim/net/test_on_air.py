@@ -122,10 +122,10 @@ def test_on_air_state_equals_the_loop_model(seed: int, capture_db: float | None)
         idle = [i for i in range(n) if not ref.transmitting[i]]
         if ref.frames and (len(ref.frames) >= crowd or not idle or rng.random() < 0.4):
             done = int(rng.choice(sorted(ref.frames)))
-            got_frame, got_idle = air.finish(done, t)
+            got_frame, got_idle, sender_idle = air.finish(done, t)
             want_frame, want_idle = ref.finish(done)
-            assert set(got_idle.tolist()) - {want_frame.sender} == want_idle - {want_frame.sender}
-            assert (want_frame.sender in got_idle) == (not ref.busy(want_frame.sender))
+            assert set(got_idle.tolist()) == want_idle - {want_frame.sender}
+            assert sender_idle == (not ref.busy(want_frame.sender))
             for k, r in enumerate(got_frame.receivers.tolist()):
                 assert got_frame.status[k] == want_frame.status[r], (done, r)
                 assert got_frame.peak_interference_mw[k] == pytest.approx(
@@ -159,6 +159,7 @@ def test_busy_time_integrates_the_busy_periods() -> None:
     one = np.array([1, 2], dtype=np.intp)
     air.begin(0, 0, one, np.array([-60.0, -90.0]), 10 ** (np.array([-60.0, -90.0]) / 10),
               np.zeros(2), 1.0)  # fmt: skip
+    assert air.frames[0].alone
     air.finish(0, 1.5)
     np.testing.assert_allclose(air.busy_time_until(2.0), [0.5, 0.5, 0.0])
     assert air.idle_since_s[0] == air.idle_since_s[1] == 1.5 and air.idle_since_s[2] == -math.inf
