@@ -51,7 +51,8 @@ class BusyRatioTracker:
         self.busy = np.zeros(n, dtype=bool)
         """Busy stations (valid once :meth:`materialize` has run)."""
         self.since_s = np.zeros(n)
-        self._acc = np.zeros((n, 64))
+        self._acc = np.zeros((64, n))
+        """Busy time (s) per window (rows) and station (columns): a row is contiguous."""
         self._alone: tuple[int, IntArray, float] | None = None
 
     def busy_alone(self, sender: int, stations: IntArray, now_s: float) -> None:
@@ -67,10 +68,10 @@ class BusyRatioTracker:
         self._alone = None
         w = self.window_s
         k = int(now_s // w)
-        if int(start_s // w) == k and k < self._acc.shape[1]:
-            acc = self._acc
-            acc[stations, k] += now_s - start_s
-            acc[sender, k] += now_s - start_s
+        if int(start_s // w) == k and k < self._acc.shape[0]:
+            row = self._acc[k]
+            row[stations] += now_s - start_s
+            row[sender] += now_s - start_s
         else:
             self._add_same(np.append(stations, sender), start_s, now_s)
 
@@ -98,9 +99,9 @@ class BusyRatioTracker:
         self._add(stations, self.since_s[stations], now_s)
 
     def _grow(self, k_end: int) -> None:
-        if k_end >= self._acc.shape[1]:
-            grown = np.zeros((self.n, max(k_end + 1, 2 * self._acc.shape[1])))
-            grown[:, : self._acc.shape[1]] = self._acc
+        if k_end >= self._acc.shape[0]:
+            grown = np.zeros((max(k_end + 1, 2 * self._acc.shape[0]), self.n))
+            grown[: self._acc.shape[0]] = self._acc
             self._acc = grown
 
     def _add_same(self, stations: IntArray, start_s: float, end_s: float) -> None:
@@ -109,7 +110,7 @@ class BusyRatioTracker:
         k_start, k_end = int(start_s // w), int(end_s // w)
         self._grow(k_end)
         if k_start == k_end:
-            self._acc[stations, k_end] += end_s - start_s
+            self._acc[k_end][stations] += end_s - start_s
         else:
             self._add(stations, np.full(stations.shape[0], start_s), end_s)
 
@@ -119,7 +120,7 @@ class BusyRatioTracker:
         self._grow(k_end)
         k_start = (start_s // w).astype(np.intp)
         same = k_start == k_end
-        self._acc[stations[same], k_end] += end_s - start_s[same]
+        self._acc[k_end][stations[same]] += end_s - start_s[same]
         if not np.all(same):
             for i, a, k in zip(
                 stations[~same].tolist(),
@@ -127,9 +128,9 @@ class BusyRatioTracker:
                 k_start[~same].tolist(),
                 strict=True,
             ):
-                self._acc[i, k] += (k + 1) * w - a
-                self._acc[i, k + 1 : k_end] += w
-                self._acc[i, k_end] += end_s - k_end * w
+                self._acc[k, i] += (k + 1) * w - a
+                self._acc[k + 1 : k_end, i] += w
+                self._acc[k_end, i] += end_s - k_end * w
 
     def ratios(self, end_s: float) -> FloatArray:
         """CBR of every complete window up to ``end_s``: shape (n, K), ``K = floor(end_s / T)``.
@@ -149,9 +150,9 @@ class BusyRatioTracker:
             acc = self._acc
         finally:
             self._acc = saved
-        if acc.shape[1] < k:
-            acc = np.pad(acc, ((0, 0), (0, k - acc.shape[1])))
-        return np.clip(acc[:, :k] / self.window_s, 0.0, 1.0)
+        if acc.shape[0] < k:
+            acc = np.pad(acc, ((0, k - acc.shape[0]), (0, 0)))
+        return np.clip(acc[:k].T / self.window_s, 0.0, 1.0)
 
 
 def cbr_summary(
