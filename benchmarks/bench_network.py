@@ -1,7 +1,10 @@
 """Speed of the 802.11p MAC/PHY (cosim.net): per-event cost and real-time factors.
 
-Plain script: ``python benchmarks/bench_network.py [--quick] [--write docs/perf/network.md]``.
-Every figure is the best of ``--repeat`` runs (the machine may be shared).
+Plain script: ``python benchmarks/bench_network.py [--quick] [--write docs/perf/network.md]
+[--baseline DIR]``. Every figure is the best of ``--repeat`` runs (the machine may be shared).
+``--baseline DIR`` (a checkout of another version, e.g. ``git worktree add DIR <commit>``) also
+runs the line scenarios with that code, alternating with this one in the same run, so that
+both see the same machine load.
 
 Scenarios: parked vehicles beaconing 74 B at 10 Hz (random phase), 6 Mbps, AC_BE, 20 dBm, Rician
 K = 3, the threshold (paper) or SINR reception model; Friis for the two-vehicle case, log-distance
@@ -11,7 +14,11 @@ K = 3, the threshold (paper) or SINR reception model; Friis for the two-vehicle 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import platform
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +31,7 @@ from simpy.core import EventPriority
 from simpy.events import NORMAL
 
 from channel.registry import build
+from cosim.net.cbr import BusyRatioTracker
 from cosim.net.frames import Frame, FrameLog
 from cosim.net.medium import Medium
 from cosim.net.station import Station
@@ -136,6 +144,67 @@ def beaconing_run(
     return Result(sim_s, wall, cpu, frames, log.n_receptions, counter[0])
 
 
+_LINE_SNIPPET = """
+import json, sys
+sys.path[:0] = [{tree!r}, {tree!r} + "/benchmarks"]
+from bench_network import beaconing_run, line
+out = {{}}
+for n in (50, 100):
+    for rec in ("threshold", "sinr"):
+        runs = [beaconing_run(line(n, 100.0), 4.0, reception=rec, path_loss="log_distance")
+                for _ in range({repeat})]
+        r = min(runs, key=lambda r: r.cpu_s)
+        out[f"{{n}} {{rec}}"] = [r.speedup, r.cpu_s / r.frames * 1e6]
+print(json.dumps(out))
+"""
+
+
+def line_factors(tree: Path, repeat: int) -> dict[str, list[float]]:
+    """× real time and µs per frame of the 100 m line runs with the code in ``tree``."""
+    code = _LINE_SNIPPET.format(tree=str(tree.resolve()), repeat=repeat)
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd="/", check=True
+    )
+    return json.loads(done.stdout)  # type: ignore[no-any-return]
+
+
+def rule_costs_us(n_receivers: int = 49, calls: int = 20_000) -> dict[str, float]:
+    """Per-frame cost (µs) of the CBR book-keeping and the collision window, per beacon of the
+    jitter draw, each timed alone on arrays the size of a 50-vehicle line's frame."""
+    tracker = BusyRatioTracker(n_receivers + 1)
+    stations = np.arange(1, n_receivers + 1, dtype=np.intp)
+    window = np.full(n_receivers, 1e-5)
+    edge_window = np.zeros(n_receivers + 1)
+    turned = np.ones(n_receivers, dtype=bool)
+    rng = np.random.default_rng(0)
+
+    def cbr() -> None:
+        for k in range(calls):
+            t = k * 1e-3
+            tracker.busy_alone(0, stations, t)
+            tracker.idle_alone(t + 1e-4)
+
+    def collision_window() -> None:
+        for _ in range(calls):
+            edge_window[stations] = window[turned]
+
+    def jitter() -> None:
+        for _ in range(calls):
+            float(rng.uniform(0.0, 0.001))
+
+    out = {}
+    for name, fn in (("cbr", cbr), ("window", collision_window), ("jitter", jitter)):
+        best_s = min(_timed(fn) for _ in range(3))
+        out[name] = best_s / calls * 1e6
+    return out
+
+
+def _timed(fn: Callable[[], None]) -> float:
+    start = time.process_time()
+    fn()
+    return time.process_time() - start
+
+
 def best(repeat: int, fn: Callable[[], Result]) -> Result:
     """The run with the least CPU time."""
     runs = [fn() for _ in range(repeat)]
@@ -151,6 +220,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="shorter runs")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--write", type=Path, default=None, help="write the Markdown section here")
+    parser.add_argument(
+        "--baseline", type=Path, default=None, help="another checkout to compare the lines with"
+    )
     args = parser.parse_args()
     scale = 0.25 if args.quick else 1.0
     out: list[str] = []
@@ -279,6 +351,30 @@ def main() -> None:
         "scale: 50 vehicles ≈ 2.5× real time, 100 vehicles ≈ 0.15× on this machine."
     )
     emit()
+    costs = rule_costs_us()
+    emit(
+        "Cost of the radio rules, each timed alone on a 50-vehicle line's frame (49 receivers): "
+        f"CBR book-keeping {costs['cbr']:.1f} µs per frame (a frame alone on the air: one "
+        f"array operation at its start, one at its end), collision window {costs['window']:.1f} "
+        "µs per frame (each busy edge stores its window; the windows are cached with the links), "
+        f"beacon jitter {costs['jitter']:.1f} µs per beacon (one uniform draw)."
+    )
+    emit()
+    if args.baseline is not None:
+        emit(f"### This code against `{args.baseline}`, alternating in one run")
+        emit()
+        emit("| run | code | 50 threshold | 50 sinr | 100 threshold | 100 sinr | load (1 min) |")
+        emit("|---|---|---|---|---|---|---|")
+        here = Path(__file__).resolve().parents[1]
+        for k in range(2):
+            for label, tree in (("baseline", args.baseline), ("this", here)):
+                got = line_factors(tree, args.repeat)
+                cells = " | ".join(
+                    f"{got[key][0]:.1f}× ({got[key][1]:.0f} µs/frame)"
+                    for key in ("50 threshold", "50 sinr", "100 threshold", "100 sinr")
+                )
+                emit(f"| {k + 1} | {label} | {cells} | {os.getloadavg()[0]:.1f} |")
+        emit()
     if args.write is not None:
         args.write.parent.mkdir(parents=True, exist_ok=True)
         args.write.write_text("\n".join(out) + "\n", encoding="utf-8")
