@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
 
 from channel.protocols import LossCause
+
+IndexArray = NDArray[np.intp]
+"""Station indices (``0 .. N-1``)."""
 
 
 @dataclass(slots=True, eq=False)
@@ -32,11 +35,12 @@ class Frame:
         Time the frame was handed to the MAC (s).
     tx_start_s, tx_end_s : float
         Start and end of its transmission at the sender (s); NaN until it goes on air.
-    tx_power_dbm : float
-        Transmit power of this frame (dBm).
     backoff_slots : int
         Backoff it waited for, in slots (drawn for it, or the sender's post-transmission
         backoff it arrived during); ``-1`` when it got immediate access.
+    tx_power_dbm : float or None
+        Transmit power of this frame (dBm); the medium always sets it (the station's power when
+        the frame did not choose one); ``None`` only for frames made outside a medium.
     """
 
     frame_id: int
@@ -45,10 +49,10 @@ class Frame:
     rate_mbps: float
     payload: Any
     created_s: float
-    tx_power_dbm: float = math.nan
     tx_start_s: float = math.nan
     tx_end_s: float = math.nan
     backoff_slots: int = -1
+    tx_power_dbm: float | None = None
 
 
 @dataclass(slots=True)
@@ -147,6 +151,38 @@ FRAME_COLUMNS: dict[str, DTypeLike] = {
 """Columns of :meth:`FrameLog.frames`, one row per frame sent or dropped at the queue."""
 
 
+class FrameSubscriber(Protocol):
+    """What the medium tells about frames: the frame log is one subscriber, streams are others.
+
+    Attributes
+    ----------
+    wants_out_of_range : bool
+        Whether :meth:`on_receptions` should also get a ``SEN`` row for every active station
+        outside a frame's power cut-off (costs a row per station and frame).
+    """
+
+    wants_out_of_range: bool
+
+    def on_frame(self, frame: Frame, cause: LossCause) -> None:
+        """A frame went on the air (``cause`` NONE, at its tx start) or was refused by a full
+        queue (``QUEUE_FULL``, times NaN)."""
+        ...
+
+    def on_receptions(
+        self,
+        frame: Frame,
+        receiver: IndexArray,
+        rx_time_s: NDArray[np.float64],
+        cause: NDArray[np.int8],
+        distance_m: NDArray[np.float64],
+        rx_power_dbm: NDArray[np.float64],
+        sinr_db: NDArray[np.float64],
+    ) -> None:
+        """Outcome of ``frame`` at each receiver, at its tx end (arrays of shape (n,), owned by
+        the caller's frame: copy them before modifying)."""
+        ...
+
+
 class FrameLog:
     """Records of a run, appended as they happen, exported as dicts of NumPy arrays.
 
@@ -159,12 +195,12 @@ class FrameLog:
 
     Parameters
     ----------
-    log_out_of_range : bool
+    wants_out_of_range : bool
         Also write a ``SEN`` row for every active station outside a frame's power cut-off.
     """
 
-    def __init__(self, log_out_of_range: bool = False) -> None:
-        self.log_out_of_range = log_out_of_range
+    def __init__(self, wants_out_of_range: bool = False) -> None:
+        self.wants_out_of_range = wants_out_of_range
         self._rx = _Columns(_ROW_COLUMNS, 4096)
         self._pending: list[tuple[Any, ...]] = []
         self._pending_rows = 0
@@ -172,7 +208,7 @@ class FrameLog:
             tuple[int, int, int, float, float, float, float, float, int, int]
         ] = []
 
-    def add_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
+    def on_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
         """Append one row to the frame table."""
         self._frame_rows.append(
             (
@@ -180,7 +216,7 @@ class FrameLog:
                 frame.sender,
                 frame.size_bytes,
                 frame.rate_mbps,
-                frame.tx_power_dbm,
+                math.nan if frame.tx_power_dbm is None else frame.tx_power_dbm,
                 frame.created_s,
                 frame.tx_start_s,
                 frame.tx_end_s,
@@ -189,10 +225,10 @@ class FrameLog:
             )
         )
 
-    def add_receptions(
+    def on_receptions(
         self,
         frame: Frame,
-        receiver: NDArray[np.intp],
+        receiver: IndexArray,
         rx_time_s: NDArray[np.float64],
         cause: NDArray[np.int8],
         distance_m: NDArray[np.float64],

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from channel.protocols import FadingModel, LossCause, PathLossModel
 from channel.reception import as_reception_model
 from cosim.net.cbr import CBR_THRESHOLD_DBM, CBR_WINDOW_S, BusyRatioTracker
-from cosim.net.frames import Frame, FrameLog
+from cosim.net.frames import Frame, FrameSubscriber, IndexArray
 from cosim.net.links import FadingDraws, LinkTable, SenderLinks
 from cosim.net.on_air import SEN, OnAirState, combine_causes
 from cosim.net.phy import airtime_s
@@ -30,9 +30,8 @@ from cosim.net.phy import airtime_s
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
-_NONE: IntArray = np.zeros(0, dtype=np.intp)
+_NONE: IndexArray = np.zeros(0, dtype=np.intp)
 
 
 class MediumConfigError(ValueError):
@@ -129,8 +128,9 @@ class Medium:
         detection threshold and 13 dB under the thermal noise floor.
     min_distance_m : float
         Distances are clamped to at least this (m) before path loss (co-located stations).
-    log : FrameLog, optional
-        Where frames and receptions are recorded.
+    subscribers : sequence of FrameSubscriber
+        Told of every frame put on the air or dropped at a queue, and of its per-receiver
+        outcomes when it ends (the frame log is one of them).
     on_deliver : callable, optional
         ``on_deliver(frame, receiver_index, rx_time_s)`` for each decoded frame, at its arrival.
     cbr_window_s, cbr_threshold_dbm : float
@@ -156,7 +156,7 @@ class Medium:
         frame_capture_db: float | None = None,
         cutoff_dbm: float = -110.0,
         min_distance_m: float = 1.0,
-        log: FrameLog | None = None,
+        subscribers: Sequence[FrameSubscriber] = (),
         on_deliver: DeliverCallback | None = None,
         cbr_window_s: float = CBR_WINDOW_S,
         cbr_threshold_dbm: float = CBR_THRESHOLD_DBM,
@@ -205,7 +205,8 @@ class Medium:
         self.frame_capture_db = frame_capture_db
         self.cutoff_dbm = float(cutoff_dbm)
         self.min_distance_m = float(min_distance_m)
-        self.log = log
+        self.subscribers = tuple(subscribers)
+        self._out_of_range_wanted = any(sub.wants_out_of_range for sub in self.subscribers)
         self.on_deliver = on_deliver
         self._links = LinkTable(
             positions_m,
@@ -274,12 +275,12 @@ class Medium:
         power = float(self.tx_power_dbm[sender]) if tx_power_dbm is None else float(tx_power_dbm)
         if not math.isfinite(power):
             raise MediumConfigError(f"tx_power_dbm must be a finite dBm value, got {power!r}")
-        return Frame(fid, sender, size_bytes, rate_mbps, payload, self.env.now, power)
+        return Frame(fid, sender, size_bytes, rate_mbps, payload, self.env.now, tx_power_dbm=power)
 
     def record_drop(self, frame: Frame) -> None:
         """Record a frame refused by its sender's full queue."""
-        if self.log is not None:
-            self.log.add_frame(frame, LossCause.QUEUE_FULL)
+        for subscriber in self.subscribers:
+            subscriber.on_frame(frame, LossCause.QUEUE_FULL)
 
     def set_contending(self, index: int, contending: bool) -> None:
         """Whether station ``index`` wants carrier-sense transitions (it runs an access or a
@@ -340,7 +341,8 @@ class Medium:
         fid = frame.frame_id
 
         self._links.refresh()
-        links = self._links.links(s, frame.tx_power_dbm)
+        power = frame.tx_power_dbm
+        links = self._links.links(s, float(self.tx_power_dbm[s]) if power is None else power)
         cand = links.receivers
         zeta, fade_db = self._fading.next_row(s)
         rx_dbm = links.mean_rx_dbm + fade_db[cand]
@@ -361,8 +363,8 @@ class Medium:
             if on.shape[0]:
                 cbr.turn_busy(on, now)
 
-        if self.log is not None:
-            self.log.add_frame(frame)
+        for subscriber in self.subscribers:
+            subscriber.on_frame(frame, LossCause.NONE)
         if self._n_contending and turned_busy.shape[0]:
             notify = turned_busy[self._contending[turned_busy]]
             if notify.shape[0]:
@@ -416,21 +418,19 @@ class Medium:
         cause = combine_causes(outcome.cause, fr.status, fr.touched, fr.detected, all_detected)
         decoded = cause == 0
 
-        if self.log is not None:
+        if self.subscribers:
             rx_time = now + links.delay_s
             rx_time[~decoded] = np.nan
-            self.log.add_receptions(
+            self._each_receptions(
                 frame, cand, rx_time, cause, links.distance_m, fr.rx_power_dbm, outcome.sinr_db
             )
-            out = links.out_of_range() if self.log.log_out_of_range else _NONE
+            out = links.out_of_range() if self._out_of_range_wanted else _NONE
             if out.shape[0]:
                 m = out.shape[0]
                 nan = np.full(m, np.nan)
                 sen = np.full(m, SEN, dtype=np.int8)
                 out_dbm = links.all_mean_rx_dbm[out] + fade_db[out]
-                self.log.add_receptions(
-                    frame, out, nan, sen, links.all_distance_m[out], out_dbm, nan
-                )
+                self._each_receptions(frame, out, nan, sen, links.all_distance_m[out], out_dbm, nan)
 
         if self.on_deliver is not None and np.count_nonzero(decoded):
             self._schedule_deliveries(frame, cand[decoded], links.delay_s[decoded])
@@ -446,7 +446,13 @@ class Medium:
                 if other is not None:
                     other.on_medium_idle(now)
 
-    def _schedule_deliveries(self, frame: Frame, receivers: IntArray, delay_s: FloatArray) -> None:
+    def _each_receptions(self, frame: Frame, *columns: NDArray[Any]) -> None:
+        for subscriber in self.subscribers:
+            subscriber.on_receptions(frame, *columns)
+
+    def _schedule_deliveries(
+        self, frame: Frame, receivers: IndexArray, delay_s: FloatArray
+    ) -> None:
         if receivers.shape[0] == 1:
             ev = self.env.timeout(float(delay_s[0]), value=(frame, [int(receivers[0])]))
             ev.callbacks.append(self._deliver)

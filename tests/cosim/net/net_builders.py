@@ -53,7 +53,7 @@ def make_network(
     rx_tx_turnaround_s: float = 2e-6,
     cutoff_dbm: float = -110.0,
     queue_limit: int = 16,
-    log_out_of_range: bool = False,
+    wants_out_of_range: bool = False,
     freq_hz: float = 5.9e9,
     frame_capture_db: float | None = None,
 ) -> Network:
@@ -62,7 +62,7 @@ def make_network(
     n = pos.shape[0]
     env = simpy.Environment()
     streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3 * n)]
-    log = FrameLog(log_out_of_range=log_out_of_range)
+    log = FrameLog(wants_out_of_range=wants_out_of_range)
     power = np.broadcast_to(np.asarray(tx_power_dbm, dtype=np.float64), (n,)).copy()
     net_box: list[Network] = []
 
@@ -85,7 +85,7 @@ def make_network(
         rx_tx_turnaround_s=rx_tx_turnaround_s,
         frame_capture_db=frame_capture_db,
         cutoff_dbm=cutoff_dbm,
-        log=log,
+        subscribers=(log,),
         on_deliver=deliver,
     )
     acs = [access_category] * n if isinstance(access_category, str) else access_category
