@@ -139,14 +139,14 @@ class Simulation:
         )
         if self._population is not None:
             self.active = np.array(self._population.active(), dtype=np.bool_)
+            if not radio.ideal:
+                self.medium.set_active(self.active)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
+        self.jitter_s = scenario.traffic.jitter_s
         for i in range(n):
-            phase_s = float(
-                self.streams.generator(Purpose.SAMPLING_PHASE, self.names[i]).uniform(
-                    0, self.period_s
-                )
-            )
-            self.env.process(self._sampling(i, phase_s))
+            timing = self.streams.generator(Purpose.SAMPLING_PHASE, self.names[i])
+            phase_s = float(timing.uniform(0, self.period_s))
+            self.env.process(self._sampling(i, phase_s, timing))
         self.content_policy: ContentPolicy = (
             content_policy if content_policy is not None else ObservationFrames()
         )
@@ -164,7 +164,11 @@ class Simulation:
             tx_power_dbm=np.full(n, radio.tx_power_dbm),
             link_rngs=self.streams.generators(Purpose.LINK_FADING, self.names),
             decision_rngs=self.streams.generators(Purpose.RX_DECISION, self.names),
+            cca_threshold_dbm=radio.cca_threshold_dbm,
             ed_threshold_dbm=radio.ed_threshold_dbm,
+            cca_time_s=radio.cca_time_s,
+            rx_tx_turnaround_s=radio.rx_tx_turnaround_s,
+            frame_capture_db=radio.frame_capture_db,
             cutoff_dbm=radio.cutoff_dbm,
             subscribers=self.frame_subscribers,
             on_deliver=self._deliver,
@@ -238,6 +242,8 @@ class Simulation:
         entered = tuple(np.flatnonzero(active & ~self.active).tolist())
         left = tuple(np.flatnonzero(~active & self.active).tolist())
         self.active = active
+        if isinstance(getattr(self, "medium", None), Medium):
+            self.medium.set_active(active)
         now = self.env.now
         for subscriber in self._population_subscribers:
             subscriber(active, entered, left, now)
@@ -255,11 +261,17 @@ class Simulation:
             for subscriber in self._tick_subscribers:
                 subscriber(self.env.now)
 
-    def _sampling(self, vehicle: int, phase_s: float) -> Any:
+    def _sampling(self, vehicle: int, phase_s: float, timing: np.random.Generator) -> Any:
+        # Beacon k is sampled and sent at phase + k·period + U(0, jitter) (traffic.jitter_s):
+        # the jitter, drawn from the vehicle's timing stream after its phase, keeps two vehicles
+        # with close phases from colliding on every beacon of the run.
         sensor = self.sensors[vehicle]
+        jitter_s = self.jitter_s
         k = 0
         while True:
             due_s = phase_s + k * self.period_s
+            if jitter_s > 0.0:
+                due_s += float(timing.uniform(0.0, jitter_s))
             yield self.env.timeout(max(0.0, due_s - self.env.now))
             k += 1
             if not self.active[vehicle]:
@@ -302,7 +314,15 @@ class Simulation:
         gain = self.path_loss.gain_db(d, self.scenario.radio.frequency_hz)
         return self.scenario.radio.tx_power_dbm + np.asarray(gain, dtype=float)
 
+    def channel_busy(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """CBR per station and 100 ms window (N, K) and carrier-sense busy time (s, shape (N,))
+        up to now; ``None`` for the ideal link (no medium)."""
+        medium = getattr(self, "medium", None)
+        if not isinstance(medium, Medium):
+            return None
+        return medium.cbr.ratios(self.env.now), medium.busy_time_s()
+
     @property
     def sensitivity_dbm(self) -> float:
-        """The reception model's sync threshold at the scenario's rate (dBm)."""
-        return float(self.reception.sync_threshold_dbm(self.scenario.radio.data_rate_mbps))
+        """The reception model's sensitivity at the scenario's rate (dBm)."""
+        return float(self.reception.rate_sensitivity_dbm(self.scenario.radio.data_rate_mbps))
