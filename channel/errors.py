@@ -23,3 +23,23 @@ class ChannelParameterError(ValueError):
 
 class UnknownModelError(ChannelParameterError):
     """A model name is neither registered nor an importable ``"package.module:Class"``."""
+
+
+class ChannelStageError(ChannelParameterError):
+    """A model misbehaved during a run: it raised, or returned a wrong shape or bad values.
+
+    Parameters
+    ----------
+    stage : str
+        The stage (``"path_loss"``, ``"shadowing"``, ``"fading"``, ``"reception"``).
+    model : str
+        The model, as ``package.module:Class``.
+    what : str
+        What was wrong.
+    """
+
+    def __init__(self, stage: str, model: str, what: str) -> None:
+        self.stage = stage
+        self.model = model
+        self.what = what
+        super().__init__([(stage, f"model {model}: {what}")])

@@ -20,31 +20,41 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from channel.correlated_fading import CorrelatedRayleighFading, CorrelatedRicianFading
 from channel.errors import ChannelParameterError, UnknownModelError
 from channel.fading import NakagamiFading, NoFading, RayleighFading, RicianFading
 from channel.path_loss import FriisPathLoss, LogDistancePathLoss, TwoRayGroundPathLoss
 from channel.protocols import FadingModel, PathLossModel, ReceptionModel
 from channel.reception import SinrReception, ThresholdReception
+from channel.shadowing import LogNormalShadowing, NoShadowing
+from channel.stages import LinkFadingModel, ShadowingModel
+from channel.winner import WinnerB1LosPathLoss
 
-STAGES: tuple[str, ...] = ("path_loss", "fading", "reception")
+STAGES: tuple[str, ...] = ("path_loss", "shadowing", "fading", "reception")
 
-_PROTOCOLS: dict[str, tuple[type, tuple[str, ...]]] = {
-    "path_loss": (PathLossModel, ("gain_db",)),
-    "fading": (FadingModel, ("power_gain",)),
-    "reception": (ReceptionModel, ("sync_threshold_dbm", "decide")),
+_PROTOCOLS: dict[str, tuple[tuple[type, tuple[str, ...]], ...]] = {
+    "path_loss": ((PathLossModel, ("gain_db",)),),
+    "shadowing": ((ShadowingModel, ("link_shadow_db",)),),
+    "fading": ((FadingModel, ("power_gain",)), (LinkFadingModel, ("link_power_gain",))),
+    "reception": ((ReceptionModel, ("sync_threshold_dbm", "decide")),),
 }
+"""Stage → the Protocol versions it accepts, each with its methods (v1 first)."""
 
 _REGISTRY: dict[str, dict[str, type]] = {
     "path_loss": {
         "friis": FriisPathLoss,
         "log_distance": LogDistancePathLoss,
         "two_ray": TwoRayGroundPathLoss,
+        "winner_b1": WinnerB1LosPathLoss,
     },
+    "shadowing": {"none": NoShadowing, "log_normal": LogNormalShadowing},
     "fading": {
         "none": NoFading,
         "rayleigh": RayleighFading,
         "rician": RicianFading,
         "nakagami": NakagamiFading,
+        "correlated_rayleigh": CorrelatedRayleighFading,
+        "correlated_rician": CorrelatedRicianFading,
     },
     "reception": {"threshold": ThresholdReception, "sinr": SinrReception},
 }
@@ -72,7 +82,16 @@ def _did_you_mean(word: str, candidates: list[str]) -> str:
 
 
 def _missing_methods(stage: str, cls: type) -> list[str]:
-    return [m for m in _PROTOCOLS[stage][1] if not callable(getattr(cls, m, None))]
+    """Methods ``cls`` lacks for the closest Protocol version of ``stage`` (empty if one fits)."""
+    missing = [
+        [m for m in methods if not callable(getattr(cls, m, None))]
+        for _, methods in _PROTOCOLS[stage]
+    ]
+    return min(missing, key=len)
+
+
+def _protocol_names(stage: str) -> str:
+    return " or ".join(p.__name__ for p, _ in _PROTOCOLS[stage])
 
 
 def register_model(stage: str, name: str, cls: type) -> None:
@@ -86,7 +105,7 @@ def register_model(stage: str, name: str, cls: type) -> None:
     _check_stage(stage)
     missing = _missing_methods(stage, cls)
     if missing:
-        protocol = _PROTOCOLS[stage][0].__name__
+        protocol = _protocol_names(stage)
         raise UnknownModelError(
             [
                 (
@@ -109,7 +128,7 @@ def register(stage: str, name: str) -> Callable[[T], T]:
 
 
 def available(stage: str) -> list[str]:
-    """Registered model names of ``stage`` (``"path_loss"``, ``"fading"`` or ``"reception"``)."""
+    """Registered model names of ``stage`` (one of :data:`STAGES`)."""
     _check_stage(stage)
     return sorted(_REGISTRY[stage])
 
@@ -138,7 +157,7 @@ def _import_class(stage: str, spec: str) -> type:
         raise UnknownModelError([(stage, f"{spec!r} is not a class")])
     missing = _missing_methods(stage, obj)
     if missing:
-        protocol = _PROTOCOLS[stage][0].__name__
+        protocol = _protocol_names(stage)
         raise UnknownModelError(
             [
                 (
@@ -260,7 +279,7 @@ def build(stage: str, name: str, params: Mapping[str, object] | None = None) -> 
     Parameters
     ----------
     stage : str
-        ``"path_loss"``, ``"fading"`` or ``"reception"``.
+        One of :data:`STAGES`.
     name : str
         A registered name (:func:`available`) or ``"package.module:Class"``.
     params : mapping, optional
@@ -313,9 +332,8 @@ def build(stage: str, name: str, params: Mapping[str, object] | None = None) -> 
         problems.extend(p for p in validate() if p not in problems)
     if problems:
         raise ChannelParameterError(problems)
-    protocol = _PROTOCOLS[stage][0]
-    if not isinstance(model, protocol):
-        raise UnknownModelError([(stage, f"{name!r} does not satisfy {protocol.__name__}")])
+    if not any(isinstance(model, protocol) for protocol, _ in _PROTOCOLS[stage]):
+        raise UnknownModelError([(stage, f"{name!r} does not satisfy {_protocol_names(stage)}")])
     return model
 
 

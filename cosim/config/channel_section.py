@@ -1,8 +1,9 @@
-"""The ``[channel]`` table: three model names and their parameters, validated by the registry.
+"""The ``[channel]`` table: one model name per stage and their parameters, validated by the registry.
 
-Parameters sit flat in ``[channel]`` next to the model names (``k_factor = 3`` beside
-``fading = "rician"``), so ``--set channel.k_factor=0`` works; each one is routed to the stage
-whose chosen model declares it.
+Stages in order: ``path_loss`` → ``shadowing`` → ``fading`` → ``reception``. Parameters sit flat
+in ``[channel]`` next to the model names (``k_factor = 3`` beside ``fading = "rician"``), so
+``--set channel.k_factor=0`` works; each one is routed to the stage whose chosen model declares
+it.
 """
 
 from __future__ import annotations
@@ -16,8 +17,13 @@ from channel.errors import ChannelParameterError, UnknownModelError
 from cosim.config.schema import did_you_mean, join
 from cosim.errors import Problem
 
-STAGES = ("path_loss", "fading", "reception")
-DEFAULT_MODELS = {"path_loss": "friis", "fading": "rician", "reception": "threshold"}
+STAGES = ("path_loss", "shadowing", "fading", "reception")
+DEFAULT_MODELS = {
+    "path_loss": "friis",
+    "shadowing": "none",
+    "fading": "rician",
+    "reception": "threshold",
+}
 
 
 @dataclass(frozen=True)
@@ -28,14 +34,15 @@ class ChannelConfig:
     fading: str = DEFAULT_MODELS["fading"]
     reception: str = DEFAULT_MODELS["reception"]
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    shadowing: str = DEFAULT_MODELS["shadowing"]
+
+    def build(self, stage: str) -> Any:
+        """Build the model object of one stage."""
+        return registry.build(stage, getattr(self, stage), self.params.get(stage, {}))
 
     def models(self) -> tuple[Any, Any, Any]:
-        """Build the (path loss, fading, reception) model objects."""
-        path_loss, fading, reception = (
-            registry.build(stage, getattr(self, stage), self.params.get(stage, {}))
-            for stage in STAGES
-        )
-        return path_loss, fading, reception
+        """Build the (path loss, fading, reception) model objects (see :meth:`build`)."""
+        return self.build("path_loss"), self.build("fading"), self.build("reception")
 
     def to_table(self) -> dict[str, Any]:
         """Flat ``[channel]`` table with every parameter of the chosen models resolved."""
@@ -91,6 +98,7 @@ def build_channel_config(
         fading=names.get("fading", DEFAULT_MODELS["fading"]),
         reception=names.get("reception", DEFAULT_MODELS["reception"]),
         params=routed,
+        shadowing=names.get("shadowing", DEFAULT_MODELS["shadowing"]),
     )
 
 

@@ -31,6 +31,7 @@ from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import build_world
 from cosim.net.frames import Frame, FrameLog, StationCounters
 from cosim.net.ideal import IdealNetwork, IdealStation
+from cosim.net.links import LinkStages, needs_link_stages
 from cosim.net.medium import Medium
 from cosim.net.station import Station
 
@@ -80,6 +81,8 @@ class Simulation:
         self.path_loss = path_loss
         self.reception = reception
         self.log = FrameLog(log_out_of_range=n <= LOG_ALL_RECEIVERS_UP_TO)
+        self.link_stages: LinkStages | None = None
+        """Time-, id- and kinematics-aware channel stages, when the scenario uses any."""
         self.consumers: list[Consumer] = []
         self.stations: list[Sender] = (
             self._ideal_stations(n) if radio.ideal else self._edca_stations(n, fading, reception)
@@ -109,6 +112,17 @@ class Simulation:
 
     def _edca_stations(self, n: int, fading: Any, reception: Any) -> list[Sender]:
         radio = self.scenario.radio
+        link_rngs = self.streams.generators(Purpose.LINK_FADING, n)
+        shadowing = self.scenario.channel.build("shadowing")
+        if needs_link_stages(fading, shadowing):
+            seed = self.streams.sequence(Purpose.LINK_STATE).generate_state(1, np.uint64)[0]
+            stages = LinkStages(
+                fading, shadowing, link_rngs, self.names, lambda: self.env.now,
+                radio.frequency_hz, int(seed),
+            )  # fmt: skip
+            self.link_stages = stages
+            stages.on_motion(self.world.positions_m(), self.world.states().speed_mps)
+            fading = stages
         self.medium = Medium(
             self.env,
             self.world.positions_m,
@@ -117,7 +131,7 @@ class Simulation:
             reception,
             freq_hz=radio.frequency_hz,
             tx_power_dbm=np.full(n, radio.tx_power_dbm),
-            link_rngs=self.streams.generators(Purpose.LINK_FADING, n),
+            link_rngs=link_rngs,
             decision_rngs=self.streams.generators(Purpose.RX_DECISION, n),
             ed_threshold_dbm=radio.ed_threshold_dbm,
             cutoff_dbm=radio.cutoff_dbm,
@@ -170,6 +184,8 @@ class Simulation:
             # absolute times, so float error does not accumulate over many steps
             yield self.env.timeout(start_s + step * dt_s - self.env.now)
             self.world.step(dt_s)
+            if self.link_stages is not None:
+                self.link_stages.on_motion(self.world.positions_m(), self.world.states().speed_mps)
 
     def _sampling(self, vehicle: int, phase_s: float) -> Any:
         sensor = self.sensors[vehicle]

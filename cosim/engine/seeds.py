@@ -32,6 +32,8 @@ class Purpose(enum.IntEnum):
     SAMPLING_PHASE = 5
     FILTER = 6
     TRAINING = 7
+    LINK_STATE = 8
+    """Root of the counter-based draws of the stateful channel stages (keyed by vehicle ids)."""
 
 
 class Streams:

@@ -1,19 +1,31 @@
-"""Per-sender link geometry: distances, mean received powers and the cut-off, cached per snapshot.
+"""Where the medium calls the channel stages: link geometry, path loss, shadowing and fading.
 
 The medium asks for the current positions once per frame. When they are unchanged since the last
 frame (parked vehicles, or several frames between two motion ticks), each sender's links are
 reused instead of recomputing distances and path gains.
+
+Per frame, the medium takes one row of gains of the sender to every station from a
+:class:`FadingRows` source: :class:`FadingDraws` for a stateless (v1) fading model alone, as
+before, or :class:`LinkStages` when a stage needs time, vehicle ids and kinematics (shadowing,
+fading with memory). Every stage's output is checked where it is called (:mod:`channel.guard`):
+a model that raises or returns a wrong shape, NaN/inf or negative gains stops the run with one
+:class:`~channel.errors.ChannelStageError` naming the model, the stage and what was wrong.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from channel.guard import call, checked
+from channel.link_state import LinkState, vehicle_keys
 from channel.protocols import FadingModel, PathLossModel
+from channel.shadowing import NoShadowing
+from channel.stages import LinkBatch, ShadowingModel, is_link_fading
 from cosim.net.phy import SPEED_OF_LIGHT_MPS
 
 FloatArray = NDArray[np.float64]
@@ -140,8 +152,11 @@ class LinkTable:
             raise PositionsShapeError("LinkTable.refresh() must be called before links()")
         delta = pos - pos[sender]
         dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-        gain_db = self._path_loss.gain_db(np.maximum(dist, self._min_distance_m), self._freq_hz)
-        mean_dbm = np.asarray(gain_db, dtype=np.float64) + self._tx_power_dbm[sender]
+        model = self._path_loss
+        gain_db = call(
+            "path_loss", model, model.gain_db, np.maximum(dist, self._min_distance_m), self._freq_hz
+        )
+        mean_dbm = checked("path_loss", model, gain_db, self._n) + self._tx_power_dbm[sender]
         within = mean_dbm >= self._cutoff_dbm
         within[sender] = False
         cand = np.flatnonzero(within)
@@ -181,6 +196,8 @@ class FadingDraws:
     def __init__(
         self, fading: FadingModel, rngs: list[np.random.Generator], n_stations: int
     ) -> None:
+        if is_link_fading(fading):
+            raise TypeError("FadingDraws draws stateless (v1) models only; use LinkStages")
         self._fading = fading
         self._rngs = rngs
         self._n = n_stations
@@ -193,12 +210,163 @@ class FadingDraws:
         """Gains ζ (linear) and ``10 log10 ζ`` (dB) of the next frame of ``sender``, (N,) each."""
         k = self._next[sender]
         if k >= self._rows:
-            zeta = np.asarray(
-                self._fading.power_gain(self._rngs[sender], self._rows * self._n), dtype=np.float64
-            ).reshape(self._rows, self._n)
+            size = self._rows * self._n
+            model = self._fading
+            drawn = call("fading", model, model.power_gain, self._rngs[sender], size)
+            zeta = checked("fading", model, drawn, size, non_negative=True).reshape(
+                self._rows, self._n
+            )
             self._linear[sender] = zeta
             with np.errstate(divide="ignore"):
                 self._db[sender] = 10.0 * np.log10(zeta)
             k = 0
         self._next[sender] = k + 1
         return self._linear[sender][k], self._db[sender][k]
+
+
+class FadingRows(Protocol):
+    """What the medium takes its per-frame gains from (:class:`FadingDraws`, :class:`LinkStages`)."""
+
+    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and the same in dB of the next frame of ``sender``, (N,) each."""
+        ...
+
+
+def fading_rows(
+    fading: FadingModel | FadingRows, rngs: Sequence[np.random.Generator], n_stations: int
+) -> FadingRows:
+    """``fading`` if it already gives rows (a :class:`LinkStages`), else its :class:`FadingDraws`."""
+    if callable(getattr(fading, "next_row", None)):
+        return fading  # type: ignore[return-value]
+    return FadingDraws(fading, list(rngs), n_stations)  # type: ignore[arg-type]
+
+
+SHADOWING_STREAM = 1
+"""Stream number of the shadowing stage's draws (``LinkState.stream``)."""
+FADING_STREAM = 2
+"""Stream number of a stateful fading stage's draws."""
+
+
+class LinkStages:
+    """Per-frame gain rows of the v2 stages: shadowing and/or fading with memory.
+
+    The ``k``-th frame of sender ``s`` gets one gain for every station (the sender's own entry is
+    meaningless): ``ζ · 10^(S/10)`` and ``10 log10 ζ + S`` with ``S`` the shadowing (dB) and ζ the
+    fading. A stateless fading model is still drawn by :class:`FadingDraws` from ``rngs``, so
+    turning shadowing on does not change the fading draws. State and draws of the v2 stages are
+    keyed by the vehicles' ids (:func:`channel.link_state.vehicle_keys`), seeded from ``seed``.
+    The medium selects candidate receivers by mean power *before* shadowing; with the default
+    cut-off 25 dB under the most sensitive rate, a σ = 3 dB shadowing would need an 8σ excursion
+    to lift an excluded station to decodable power.
+
+    Parameters
+    ----------
+    fading : FadingModel or LinkFadingModel
+        The fading stage (v1 or v2).
+    shadowing : ShadowingModel
+        The shadowing stage.
+    rngs : sequence of numpy.random.Generator, length N
+        One stream per sender, for a v1 fading model.
+    vehicle_ids : sequence of str, length N
+        Stable ids of the stations' vehicles.
+    clock : callable () -> float
+        Current time (s).
+    freq_hz : float
+        Carrier frequency (Hz).
+    seed : int
+        Root of the counter-based draws of the v2 stages.
+    """
+
+    def __init__(
+        self,
+        fading: Any,
+        shadowing: ShadowingModel,
+        rngs: Sequence[np.random.Generator],
+        vehicle_ids: Sequence[str],
+        clock: Callable[[], float],
+        freq_hz: float,
+        seed: int,
+    ) -> None:
+        n = len(vehicle_ids)
+        self._n = n
+        self._keys = vehicle_keys(vehicle_ids)
+        self._clock = clock
+        self._freq_hz = float(freq_hz)
+        self._shadowing = shadowing
+        self._shadow_state = LinkState(
+            shadowing.state_fields, seed, SHADOWING_STREAM, reciprocal=True
+        )
+        self._stateless: FadingDraws | None = None
+        self._fading = fading
+        self._fading_state: LinkState | None = None
+        if is_link_fading(fading):
+            self._fading_state = LinkState(fading.state_fields, seed, FADING_STREAM)
+        else:
+            self._stateless = FadingDraws(fading, list(rngs), n)
+        self._positions_m = np.zeros((n, 2))
+        self._speeds_mps = np.zeros(n)
+        self._distances: list[FloatArray | None] = [None] * n
+
+    def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
+        """Take the vehicles' positions (N, 2) (m) and speeds (N,) (m/s) after a motion tick."""
+        pos = np.asarray(positions_m, dtype=np.float64)
+        speed = np.asarray(speeds_mps, dtype=np.float64)
+        if pos.shape != (self._n, 2) or speed.shape != (self._n,):
+            raise PositionsShapeError(
+                f"expected positions ({self._n}, 2) and speeds ({self._n},), got {pos.shape} "
+                f"and {speed.shape}"
+            )
+        self._positions_m = pos.copy()
+        self._speeds_mps = speed.copy()
+        self._distances = [None] * self._n
+
+    def batch(self, sender: int) -> LinkBatch:
+        """The links of ``sender`` to every station, now."""
+        dist = self._distances[sender]
+        pos = self._positions_m
+        if dist is None:
+            delta = pos - pos[sender]
+            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+            self._distances[sender] = dist
+        return LinkBatch(
+            time_s=float(self._clock()),
+            tx_key=int(self._keys[sender]),
+            rx_keys=self._keys,
+            distance_m=dist,
+            tx_speed_mps=float(self._speeds_mps[sender]),
+            rx_speed_mps=self._speeds_mps,
+            tx_position_m=pos[sender],
+            rx_position_m=pos,
+            freq_hz=self._freq_hz,
+        )
+
+    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
+        links = self.batch(sender)
+        n = self._n
+        model = self._shadowing
+        rows = self._shadow_state.rows(links.tx_key, links.rx_keys)
+        shadow_db = checked("shadowing", model, call("shadowing", model, model.link_shadow_db, links, rows), n)
+        if self._stateless is not None:
+            zeta, fade_db = self._stateless.next_row(sender)
+        else:
+            fading = self._fading
+            state = self._fading_state
+            assert state is not None  # noqa: S101 -- set together with a v2 fading model
+            frows = state.rows(links.tx_key, links.rx_keys)
+            zeta = checked(
+                "fading",
+                fading,
+                call("fading", fading, fading.link_power_gain, links, frows),
+                n,
+                non_negative=True,
+            )
+            with np.errstate(divide="ignore"):
+                fade_db = 10.0 * np.log10(zeta)
+        db = fade_db + shadow_db
+        return zeta * np.power(10.0, shadow_db / 10.0), db
+
+
+def needs_link_stages(fading: object, shadowing: object) -> bool:
+    """Whether a run needs :class:`LinkStages`: a v2 fading model or any shadowing."""
+    return is_link_fading(fading) or not isinstance(shadowing, NoShadowing)

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from channel.protocols import FadingModel, LossCause, PathLossModel, ReceptionModel
 from cosim.net.frames import Frame, FrameLog
-from cosim.net.links import FadingDraws, LinkTable, SenderLinks
+from cosim.net.links import FadingRows, LinkTable, SenderLinks, fading_rows
 from cosim.net.phy import airtime_s
 
 logger = logging.getLogger(__name__)
@@ -125,7 +125,7 @@ class Medium:
         env: simpy.Environment,
         positions_m: Callable[[], NDArray[np.float64]],
         path_loss: PathLossModel,
-        fading: FadingModel,
+        fading: FadingModel | FadingRows,
         reception: ReceptionModel,
         freq_hz: float,
         tx_power_dbm: NDArray[np.float64] | Sequence[float],
@@ -175,7 +175,7 @@ class Medium:
         self._links = LinkTable(
             positions_m, path_loss, self.freq_hz, power, self.cutoff_dbm, self.min_distance_m
         )
-        self._fading = FadingDraws(fading, list(link_rngs), n)
+        self._fading = fading_rows(fading, link_rngs, n)
         self._reception = reception
         self._decision_rngs = list(decision_rngs)
         self.fast_paths = True

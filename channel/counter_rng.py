@@ -1,0 +1,116 @@
+"""Counter-based random draws: Philox4x32-10, vectorised over links, keyed by (seed, link).
+
+A counter-based generator maps ``(key, counter)`` to random bits with no state in between
+(Salmon et al., "Parallel random numbers: as easy as 1, 2, 3", SC 2011). Keying each directed
+link by a hash of ``(seed, stream, tx_key, rx_key)`` and using the link's update number as the
+counter gives every draw a fixed address: a link's draws do not depend on which other links
+were evaluated, in which order, or how many vehicles exist, and no link needs a ``Generator``
+object (600 vehicles would otherwise need 360 000 of them).
+
+:func:`philox4x32` is the Random123 round function, written in NumPy from the published
+algorithm and checked against Random123's known-answer vectors in the tests. 32-bit words are
+held in ``uint64`` arrays so that the 32×32 → 64-bit products of each round are exact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+U64Array = NDArray[np.uint64]
+
+_M0 = np.uint64(0xD2511F53)
+_M1 = np.uint64(0xCD9E8D57)
+_W0 = np.uint64(0x9E3779B9)
+_W1 = np.uint64(0xBB67AE85)
+_MASK32 = np.uint64(0xFFFFFFFF)
+_S32 = np.uint64(32)
+ROUNDS = 10
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+def philox4x32(counter: U64Array, key: U64Array, rounds: int = ROUNDS) -> U64Array:
+    """Philox4x32 with ``rounds`` rounds, element-wise.
+
+    Parameters
+    ----------
+    counter : ndarray of uint64, shape (4, ...)
+        Four 32-bit counter words per element (values < 2³²).
+    key : ndarray of uint64, shape (2, ...)
+        Two 32-bit key words per element, broadcastable against ``counter[0]``.
+    rounds : int
+        Number of rounds (10 is Random123's default and what the draws use).
+
+    Returns
+    -------
+    ndarray of uint64, shape (4, ...)
+        Four 32-bit output words per element.
+    """
+    x0, x1, x2, x3 = (np.asarray(w, dtype=np.uint64) for w in counter)
+    k0 = np.asarray(key[0], dtype=np.uint64)
+    k1 = np.asarray(key[1], dtype=np.uint64)
+    for r in range(rounds):
+        if r:
+            k0 = (k0 + _W0) & _MASK32
+            k1 = (k1 + _W1) & _MASK32
+        p0 = x0 * _M0
+        p1 = x2 * _M1
+        x0, x1, x2, x3 = (p1 >> _S32) ^ x1 ^ k0, p1 & _MASK32, (p0 >> _S32) ^ x3 ^ k1, p0 & _MASK32
+    return np.stack(np.broadcast_arrays(x0, x1, x2, x3))
+
+
+def mix64(x: U64Array) -> U64Array:
+    """SplitMix64's finaliser (a bijection of uint64 with full avalanche), element-wise."""
+    with np.errstate(over="ignore"):
+        z = np.asarray(x, dtype=np.uint64) + _GOLDEN
+        z = (z ^ (z >> np.uint64(30))) * _MIX1
+        z = (z ^ (z >> np.uint64(27))) * _MIX2
+    return z ^ (z >> np.uint64(31))
+
+
+def link_keys(seed: int, stream: int, tx_key: int, rx_keys: NDArray[np.int64]) -> U64Array:
+    """Philox keys of the links ``tx_key → rx_keys``: shape (2, n), two 32-bit words each.
+
+    The 64-bit key is a chained SplitMix64 hash of ``(seed, stream, tx_key, rx_key)``.
+    """
+    with np.errstate(over="ignore"):
+        base = mix64(
+            mix64(np.uint64(seed % 2**64) ^ mix64(np.uint64(stream % 2**64)))
+            ^ np.uint64(tx_key % 2**64)
+        )
+        h = mix64(base ^ np.asarray(rx_keys, dtype=np.int64).astype(np.uint64))
+    return np.stack((h & _MASK32, h >> _S32))
+
+
+_TWO_M53 = 2.0**-53
+_S11 = np.uint64(11)
+
+
+def complex_normals(keys: U64Array, counters: NDArray[np.int64]) -> NDArray[np.complex128]:
+    """Circular complex normals ``w ~ CN(0, 1)`` (``E|w|² = 1``) at ``(key, counter)``.
+
+    Parameters
+    ----------
+    keys : ndarray of uint64, shape (2, n)
+        Link keys (:func:`link_keys`).
+    counters : ndarray of int64, shape (m, 1) or (m, n) or scalar
+        Draw numbers (≥ 0, < 2⁶⁴); broadcast against the links.
+
+    Returns
+    -------
+    ndarray of complex128, shape (m, n) (broadcast of the inputs)
+        ``w = √(−ln u₁) · exp(2πi u₂)`` (Box–Muller), ``u₁ ∈ (0, 1]`` and ``u₂ ∈ [0, 1)`` each
+        from 53 bits of one Philox output (words 0, 1 and 2, 3). ``|w|²`` is Exp(1) and the
+        phase uniform, so real and imaginary parts are independent N(0, ½).
+    """
+    c = np.asarray(counters).astype(np.uint64)
+    zero = np.zeros_like(c)
+    out = philox4x32(np.stack((c & _MASK32, c >> _S32, zero, zero)), keys[:, None, :])
+    u1 = ((out[0] << _S32) | out[1]) >> _S11  # the top 53 of 64 bits
+    u2 = ((out[2] << _S32) | out[3]) >> _S11
+    radius = np.sqrt(-np.log((u1.astype(np.float64) + 1.0) * _TWO_M53))
+    phase = u2.astype(np.float64) * (2.0 * np.pi * _TWO_M53)
+    return radius * np.exp(1j * phase)
