@@ -74,13 +74,13 @@ def mix64(x: U64Array) -> U64Array:
 def link_keys(seed: int, stream: int, tx_key: int, rx_keys: NDArray[np.int64]) -> U64Array:
     """Philox keys of the links ``tx_key → rx_keys``: shape (2, n), two 32-bit words each.
 
-    The 64-bit key is a chained SplitMix64 hash of ``(seed, stream, tx_key, rx_key)``.
+    The 64-bit key is a chained SplitMix64 hash of ``(seed, stream, tx_key, rx_key)``; a seed
+    of up to 128 bits enters through both of its 64-bit halves.
     """
+    lo, hi = np.uint64(seed % 2**64), np.uint64((seed >> 64) % 2**64)
     with np.errstate(over="ignore"):
-        base = mix64(
-            mix64(np.uint64(seed % 2**64) ^ mix64(np.uint64(stream % 2**64)))
-            ^ np.uint64(tx_key % 2**64)
-        )
+        root = mix64(mix64(lo) ^ hi)
+        base = mix64(mix64(root ^ mix64(np.uint64(stream % 2**64))) ^ np.uint64(tx_key % 2**64))
         h = mix64(base ^ np.asarray(rx_keys, dtype=np.int64).astype(np.uint64))
     return np.stack((h & _MASK32, h >> _S32))
 
