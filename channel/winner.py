@@ -38,7 +38,7 @@ class WinnerB1LosPathLoss:
         0.5, "environment height subtracted from each antenna (m; WINNER+ D5.3 uses 1.0)"
     )
     min_distance_m: float = param(3.0, "distances below this are clamped to it (m, > 0)")
-    free_space_floor: bool = param(True, "never predict less loss than free space")
+    free_space_floor: bool = param(True, "floor the loss at free space (boolean)")
     tx_antenna_gain_dbi: float = param(0.0, "transmit antenna gain G_T (dBi)")
     rx_antenna_gain_dbi: float = param(0.0, "receive antenna gain G_R (dBi)")
     _h_t: float = derived()

@@ -15,8 +15,14 @@ from channel.fading import RicianFading
 from channel.link import Channel
 from channel.protocols import FadingModel, PathLossModel, ReceptionModel
 from channel.registry import available, build, parameters, register, resolve
+from channel.stages import LinkFadingModel, ShadowingModel
 
-PROTOCOLS = {"path_loss": PathLossModel, "fading": FadingModel, "reception": ReceptionModel}
+PROTOCOLS: dict[str, tuple[type, ...]] = {
+    "path_loss": (PathLossModel,),
+    "shadowing": (ShadowingModel,),
+    "fading": (FadingModel, LinkFadingModel),
+    "reception": (ReceptionModel,),
+}
 
 
 class FixedLossPathLoss:
@@ -44,12 +50,20 @@ class NotAFadingModel:
 
 
 def test_builtin_names_per_stage() -> None:
-    assert available("path_loss") == ["friis", "log_distance", "two_ray"]
-    assert available("fading") == ["nakagami", "none", "rayleigh", "rician"]
+    assert available("path_loss") == ["friis", "log_distance", "two_ray", "winner_b1"]
+    assert available("shadowing") == ["log_normal", "none"]
+    assert available("fading") == [
+        "correlated_rayleigh",
+        "correlated_rician",
+        "nakagami",
+        "none",
+        "rayleigh",
+        "rician",
+    ]
     assert available("reception") == ["sinr", "threshold"]
 
 
-@pytest.mark.parametrize("stage", ["path_loss", "fading", "reception"])
+@pytest.mark.parametrize("stage", ["path_loss", "shadowing", "fading", "reception"])
 def test_every_builtin_builds_with_defaults_and_documents_its_parameters(stage: str) -> None:
     for name in available(stage):
         model = build(stage, name, {})
@@ -65,8 +79,13 @@ def test_parameters_listing() -> None:
         "k_factor": (
             float,
             3.0,
-            "Rician K factor, line-of-sight to scattered power (linear, ≥ 0)",
-        )
+            "Rician K factor, line-of-sight to scattered power (see k_convention)",
+        ),
+        "k_convention": (
+            str,
+            "linear",
+            "how k_factor is read: linear, db, amplitude (K_eff = K, 10^(K/10), K²)",
+        ),
     }
     assert parameters("fading", "none") == {}
     assert parameters("reception", "sinr")["noise_figure_db"][:2] == (float, 7.0)
@@ -123,12 +142,17 @@ def test_unknown_model_lists_names_and_suggests() -> None:
     ((key, message),) = info.value.problems
     assert key == "fading"
     assert "did you mean 'rician'?" in message
-    assert "registered: nakagami, none, rayleigh, rician" in message
+    assert (
+        "registered: correlated_rayleigh, correlated_rician, nakagami, none, rayleigh, rician"
+        in message
+    )
 
 
 def test_unknown_stage() -> None:
-    with pytest.raises(ChannelParameterError, match="expected one of path_loss, fading, reception"):
-        available("shadowing")
+    with pytest.raises(
+        ChannelParameterError, match="expected one of path_loss, shadowing, fading, reception"
+    ):
+        available("weather")
 
 
 @pytest.mark.parametrize(
