@@ -75,8 +75,54 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    sub.add_parser("channels", help="list the registered channel models and their parameters")
+    channels = sub.add_parser(
+        "channels", help="list the registered channel models, or check a plug-in (--check)"
+    )
+    channels.add_argument(
+        "--check",
+        metavar="MODEL",
+        help="check a model ('package.module:Class' or a registered name) and report",
+    )
+    channels.add_argument(
+        "--param",
+        dest="params",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a parameter of the checked model, value in TOML syntax (repeatable)",
+    )
+    channels.add_argument(
+        "--stage",
+        choices=("path_loss", "shadowing", "fading", "reception"),
+        help="the checked model's stage (default: inferred from its methods)",
+    )
     return parser
+
+
+def parse_params(items: Sequence[str]) -> dict[str, object]:
+    """``["k=3", "name=x"]`` → ``{"k": 3, "name": "x"}``: TOML values, bare words as strings."""
+    import tomllib
+
+    params: dict[str, object] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ChannelParameterError([("--param", f"expected KEY=VALUE, got {item!r}")])
+        try:
+            value: object = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        params[key.strip()] = value
+    return params
+
+
+def check_channel_command(args: argparse.Namespace) -> int:
+    """``cosim channels --check``: print the report; exit 2 when the model fails a check."""
+    from channel.checker import check_model
+
+    report = check_model(args.check, parse_params(args.params), args.stage)
+    print(report)
+    return EXIT_OK if report.ok else EXIT_BAD_INPUT
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
@@ -122,6 +168,10 @@ def dispatch(args: argparse.Namespace) -> int:
     from cosim import api
 
     if args.command == "channels":
+        if args.check is not None:
+            return check_channel_command(args)
+        if args.params or args.stage:
+            raise ChannelParameterError([("--param", "--param and --stage need --check MODEL")])
         print(api.describe_channels())
         return EXIT_OK
     if args.command == "sweep":
