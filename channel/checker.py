@@ -121,10 +121,14 @@ def check_model(
         "fading": _check_link_stage if is_link_fading(fresh()) else _check_v1_fading,
         "reception": _check_reception,
     }
+    saved_np, saved_py = np.random.get_state(), random.getstate()
     try:
         checks[stage](report, fresh)
     except Exception as exc:  # the model under test may raise anything
         report.errors.append(f"raised {type(exc).__name__}: {exc}")
+    finally:  # a model that uses the global state must not leave the caller's changed
+        np.random.set_state(saved_np)
+        random.setstate(saved_py)
     return report
 
 
@@ -154,19 +158,7 @@ def _global_state() -> tuple[Any, Any]:
 
 
 def _no_global_state(report: CheckReport, draw: Callable[[], Any]) -> None:
-    """Same values under two different global states; the call leaves them untouched.
-
-    The caller's global states are restored afterwards.
-    """
-    saved_np, saved_py = np.random.get_state(), random.getstate()
-    try:
-        _compare_under_global_states(report, draw)
-    finally:
-        np.random.set_state(saved_np)
-        random.setstate(saved_py)
-
-
-def _compare_under_global_states(report: CheckReport, draw: Callable[[], Any]) -> None:
+    """Same values under two different global states; the call leaves them untouched."""
     np.random.seed(1)
     random.seed(1)
     before = _global_state()
