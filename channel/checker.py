@@ -120,6 +120,7 @@ def check_model(
         "shadowing": _check_link_stage,
         "fading": _check_link_stage if is_link_fading(fresh()) else _check_v1_fading,
         "reception": _check_reception,
+        "post_reception": _check_post_reception,
     }
     saved_np, saved_py = np.random.get_state(), random.getstate()
     try:
@@ -274,7 +275,11 @@ def _batch(n: int, time_s: float, rng: np.random.Generator) -> LinkBatch:
 def _run_link_stage(model: Any, n: int, steps: int, seed: int) -> list[Any]:
     shadow = callable(getattr(model, "link_shadow_db", None))
     state = LinkState(tuple(getattr(model, "state_fields", ())), seed, 0, reciprocal=shadow)
-    method = model.link_shadow_db if shadow else model.link_power_gain
+    method = next(
+        getattr(model, m)
+        for m in ("link_shadow_db", "link_power_gain", "link_losses")
+        if callable(getattr(model, m, None))
+    )
     rng = np.random.default_rng(seed)
     out = []
     for k in range(steps):
@@ -311,6 +316,29 @@ def _check_link_stage(report: CheckReport, fresh: Callable[[], Any]) -> None:
         zeta = _values(report, name, over, links * steps, True)
         if zeta is not None:
             _mean_check(report, zeta.reshape(steps, links).T)
+
+
+def _check_post_reception(report: CheckReport, fresh: Callable[[], Any]) -> None:
+    if not isinstance(getattr(fresh(), "state_fields", None), tuple):
+        report.errors.append("state_fields must be a tuple of field names (may be empty)")
+        return
+    for n in (1, MANY):
+        for k, out in enumerate(_run_link_stage(fresh(), n, 3, SEED)):
+            arr = np.asarray(out)
+            if arr.shape != (n,) or arr.dtype != np.bool_:
+                report.errors.append(
+                    f"link_losses, {n} receiver(s), update {k}: shape {arr.shape} and dtype "
+                    f"{arr.dtype}, expected ({n},) of bool"
+                )
+                return
+    report.passed.append("shapes and dtypes for 1 and many receivers over 3 updates")
+    first = _run_link_stage(fresh(), MANY, 3, SEED)
+    second = _run_link_stage(fresh(), MANY, 3, SEED)
+    if all(np.array_equal(a, b) for a, b in zip(first, second, strict=True)):
+        report.passed.append("deterministic for a given seed of the link state")
+    else:
+        report.errors.append("two link states with the same seed gave different values")
+    _no_global_state(report, lambda: np.concatenate(_run_link_stage(fresh(), MANY, 2, SEED)))
 
 
 def _check_reception(report: CheckReport, fresh: Callable[[], Any]) -> None:

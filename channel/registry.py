@@ -23,6 +23,7 @@ import numpy as np
 from channel.correlated_fading import CorrelatedRayleighFading, CorrelatedRicianFading
 from channel.errors import ChannelParameterError, UnknownModelError
 from channel.fading import NakagamiFading, NoFading, RayleighFading, RicianFading
+from channel.gilbert_elliott import GilbertElliott, NoPostReception, PostReceptionModel
 from channel.path_loss import FriisPathLoss, LogDistancePathLoss, TwoRayGroundPathLoss
 from channel.protocols import FadingModel, PathLossModel, ReceptionModel
 from channel.reception import SinrReception, ThresholdReception
@@ -30,13 +31,14 @@ from channel.shadowing import LogNormalShadowing, NoShadowing
 from channel.stages import LinkFadingModel, ShadowingModel
 from channel.winner import WinnerB1LosPathLoss
 
-STAGES: tuple[str, ...] = ("path_loss", "shadowing", "fading", "reception")
+STAGES: tuple[str, ...] = ("path_loss", "shadowing", "fading", "reception", "post_reception")
 
 _PROTOCOLS: dict[str, tuple[tuple[type, tuple[str, ...]], ...]] = {
     "path_loss": ((PathLossModel, ("gain_db",)),),
     "shadowing": ((ShadowingModel, ("link_shadow_db",)),),
     "fading": ((FadingModel, ("power_gain",)), (LinkFadingModel, ("link_power_gain",))),
     "reception": ((ReceptionModel, ("sync_threshold_dbm", "decide")),),
+    "post_reception": ((PostReceptionModel, ("link_losses",)),),
 }
 """Stage → the Protocol versions it accepts, each with its methods (v1 first)."""
 
@@ -57,6 +59,7 @@ _REGISTRY: dict[str, dict[str, type]] = {
         "correlated_rician": CorrelatedRicianFading,
     },
     "reception": {"threshold": ThresholdReception, "sinr": SinrReception},
+    "post_reception": {"none": NoPostReception, "gilbert_elliott": GilbertElliott},
 }
 
 ParameterSpec = dict[str, tuple[type, object, str]]

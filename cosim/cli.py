@@ -93,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     channels.add_argument(
         "--stage",
-        choices=("path_loss", "shadowing", "fading", "reception"),
+        choices=("path_loss", "shadowing", "fading", "reception", "post_reception"),
         help="the checked model's stage (default: inferred from its methods)",
     )
     return parser

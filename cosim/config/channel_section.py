@@ -1,6 +1,7 @@
 """The ``[channel]`` table: one model name per stage and their parameters, validated by the registry.
 
-Stages in order: ``path_loss`` → ``shadowing`` → ``fading`` → ``reception``. Parameters sit flat
+Stages in order: ``path_loss`` → ``shadowing`` → ``fading`` → ``reception`` →
+``post_reception`` (e.g. Gilbert–Elliott bursts). Parameters sit flat
 in ``[channel]`` next to the model names (``k_factor = 3`` beside ``fading = "rician"``), so
 ``--set channel.k_factor=0`` works; each one is routed to the stage whose chosen model declares
 it.
@@ -17,12 +18,13 @@ from channel.errors import ChannelParameterError, UnknownModelError
 from cosim.config.schema import did_you_mean, join
 from cosim.errors import Problem
 
-STAGES = ("path_loss", "shadowing", "fading", "reception")
+STAGES = ("path_loss", "shadowing", "fading", "reception", "post_reception")
 DEFAULT_MODELS = {
     "path_loss": "friis",
     "shadowing": "none",
     "fading": "rician",
     "reception": "threshold",
+    "post_reception": "none",
 }
 
 
@@ -35,6 +37,7 @@ class ChannelConfig:
     reception: str = DEFAULT_MODELS["reception"]
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     shadowing: str = DEFAULT_MODELS["shadowing"]
+    post_reception: str = DEFAULT_MODELS["post_reception"]
 
     def build(self, stage: str) -> Any:
         """Build the model object of one stage."""
@@ -99,6 +102,7 @@ def build_channel_config(
         reception=names.get("reception", DEFAULT_MODELS["reception"]),
         params=routed,
         shadowing=names.get("shadowing", DEFAULT_MODELS["shadowing"]),
+        post_reception=names.get("post_reception", DEFAULT_MODELS["post_reception"]),
     )
 
 

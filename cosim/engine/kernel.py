@@ -157,12 +157,16 @@ class Simulation:
         radio = self.scenario.radio
         link_rngs = self.streams.generators(Purpose.LINK_FADING, self.names)
         shadowing = self.scenario.channel.build("shadowing")
-        if needs_link_stages(fading, shadowing):
+        post = self.scenario.channel.build("post_reception")
+        post_reception = None
+        if needs_link_stages(fading, shadowing, post):
             key = self.streams.counter_key(Purpose.CHANNEL_STATE)
             stages = LinkStages(
                 fading, shadowing, link_rngs, self.names, lambda: self.env.now,
-                radio.frequency_hz, int(key[0]) | int(key[1]) << 64,
+                radio.frequency_hz, int(key[0]) | int(key[1]) << 64, post,
             )  # fmt: skip
+            if stages.has_post_reception:
+                post_reception = stages.post_reception_losses
             world = self.world
             stages.on_motion(world.positions_m(), world.states().speed_mps)
             self.subscribe_ticks(lambda _now_s: stages.on_motion(
@@ -183,6 +187,7 @@ class Simulation:
             cutoff_dbm=radio.cutoff_dbm,
             subscribers=self.frame_subscribers,
             on_deliver=self._deliver,
+            post_reception=post_reception,
         )
         return [
             Station(

@@ -21,7 +21,9 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from channel.guard import call, checked
+from channel.errors import ChannelStageError
+from channel.gilbert_elliott import NoPostReception, PostReceptionModel
+from channel.guard import call, checked, model_name
 from channel.link_state import LinkState, vehicle_keys
 from channel.protocols import FadingModel, PathLossModel
 from channel.shadowing import NoShadowing
@@ -245,6 +247,8 @@ SHADOWING_STREAM = 1
 """Stream number of the shadowing stage's draws (``LinkState.stream``)."""
 FADING_STREAM = 2
 """Stream number of a stateful fading stage's draws."""
+POST_RECEPTION_STREAM = 3
+"""Stream number of the post-reception stage's draws."""
 
 
 class LinkStages:
@@ -286,23 +290,27 @@ class LinkStages:
         clock: Callable[[], float],
         freq_hz: float,
         seed: int,
+        post_reception: PostReceptionModel | None = None,
     ) -> None:
         n = len(vehicle_ids)
         self._n = n
         self._keys = vehicle_keys(vehicle_ids)
         self._clock = clock
         self._freq_hz = float(freq_hz)
-        self._shadowing = shadowing
-        self._shadow_state = LinkState(
-            shadowing.state_fields, seed, SHADOWING_STREAM, reciprocal=True
-        )
+        self._shadowing: tuple[ShadowingModel, LinkState] | None = None
+        if not isinstance(shadowing, NoShadowing):
+            state = LinkState(shadowing.state_fields, seed, SHADOWING_STREAM, reciprocal=True)
+            self._shadowing = (shadowing, state)
         self._stateless: FadingDraws | None = None
-        self._fading = fading
-        self._fading_state: LinkState | None = None
+        self._fading: tuple[Any, LinkState] | None = None
         if is_link_fading(fading):
-            self._fading_state = LinkState(fading.state_fields, seed, FADING_STREAM)
+            self._fading = (fading, LinkState(fading.state_fields, seed, FADING_STREAM))
         else:
             self._stateless = FadingDraws(fading, list(rngs), n)
+        self._post: tuple[PostReceptionModel, LinkState] | None = None
+        if post_reception is not None and not isinstance(post_reception, NoPostReception):
+            state = LinkState(post_reception.state_fields, seed, POST_RECEPTION_STREAM)
+            self._post = (post_reception, state)
         self._positions_m = np.zeros((n, 2))
         self._speeds_mps = np.zeros(n)
         self._distances: list[FloatArray | None] = [None] * n
@@ -344,29 +352,71 @@ class LinkStages:
         """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
         links = self.batch(sender)
         n = self._n
-        model = self._shadowing
-        rows = self._shadow_state.rows(links.tx_key, links.rx_keys)
-        shadow_db = checked("shadowing", model, call("shadowing", model, model.link_shadow_db, links, rows), n)
         if self._stateless is not None:
             zeta, fade_db = self._stateless.next_row(sender)
         else:
-            fading = self._fading
-            state = self._fading_state
-            assert state is not None  # noqa: S101 -- set together with a v2 fading model
-            frows = state.rows(links.tx_key, links.rx_keys)
+            fading, state = self._fading  # type: ignore[misc]
+            rows = state.rows(links.tx_key, links.rx_keys)
             zeta = checked(
                 "fading",
                 fading,
-                call("fading", fading, fading.link_power_gain, links, frows),
+                call("fading", fading, fading.link_power_gain, links, rows),
                 n,
                 non_negative=True,
             )
             with np.errstate(divide="ignore"):
                 fade_db = 10.0 * np.log10(zeta)
-        db = fade_db + shadow_db
-        return zeta * np.power(10.0, shadow_db / 10.0), db
+        if self._shadowing is None:
+            return zeta, fade_db
+        shadowing, state = self._shadowing
+        rows = state.rows(links.tx_key, links.rx_keys)
+        shadow_db = checked(
+            "shadowing", shadowing, call("shadowing", shadowing, shadowing.link_shadow_db, links, rows), n
+        )
+        return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
+
+    @property
+    def has_post_reception(self) -> bool:
+        """Whether a post-reception stage (e.g. Gilbert–Elliott) is on."""
+        return self._post is not None
+
+    def post_reception_losses(self, sender: int, receivers: IndexArray) -> NDArray[np.bool_]:
+        """Step the post-reception stage of the links ``sender → receivers``; True where lost.
+
+        Called once per frame, at its end, for its candidate receivers (sorted indices).
+        """
+        if self._post is None:
+            return np.zeros(receivers.shape[0], dtype=bool)
+        model, state = self._post
+        full = self.batch(sender)
+        links = LinkBatch(
+            time_s=full.time_s,
+            tx_key=full.tx_key,
+            rx_keys=self._keys[receivers],
+            distance_m=full.distance_m[receivers],
+            tx_speed_mps=full.tx_speed_mps,
+            rx_speed_mps=self._speeds_mps[receivers],
+            tx_position_m=full.tx_position_m,
+            rx_position_m=self._positions_m[receivers],
+            freq_hz=self._freq_hz,
+        )
+        rows = state.rows(links.tx_key, links.rx_keys)
+        lost = call("post_reception", model, model.link_losses, links, rows)
+        arr = np.asarray(lost)
+        if arr.shape != (receivers.shape[0],) or arr.dtype != np.bool_:
+            raise ChannelStageError(
+                "post_reception",
+                model_name(model),
+                f"returned shape {arr.shape} and dtype {arr.dtype}, expected "
+                f"({receivers.shape[0]},) of bool",
+            )
+        return arr
 
 
-def needs_link_stages(fading: object, shadowing: object) -> bool:
-    """Whether a run needs :class:`LinkStages`: a v2 fading model or any shadowing."""
-    return is_link_fading(fading) or not isinstance(shadowing, NoShadowing)
+def needs_link_stages(fading: object, shadowing: object, post_reception: object = None) -> bool:
+    """Whether a run needs :class:`LinkStages`: v2 fading, shadowing or a post-reception stage."""
+    return (
+        is_link_fading(fading)
+        or not isinstance(shadowing, NoShadowing)
+        or not (post_reception is None or isinstance(post_reception, NoPostReception))
+    )

@@ -34,6 +34,7 @@ _HALF_DUPLEX = np.int8(LossCause.HALF_DUPLEX)
 _NOT_SYNCHRONISED = np.int8(LossCause.NOT_SYNCHRONISED)
 _BELOW = np.int8(LossCause.BELOW_SENSITIVITY)
 _INTERFERENCE = np.int8(LossCause.INTERFERENCE)
+_BIT_ERRORS = np.int8(LossCause.BIT_ERRORS)
 _NONE: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
 
 
@@ -62,6 +63,10 @@ class MacListener(Protocol):
         """This station's own transmission ended."""
         ...
 
+
+PostReception = Callable[[int, IndexArray], NDArray[np.bool_]]
+"""``lost(sender, receivers)``: a post-reception stage's losses of one frame (True = lost), stepped
+once per frame at its end; a decoded frame it loses is recorded as ``BIT_ERRORS``."""
 
 DeliverCallback = Callable[[Frame, int, float], Any]
 """``on_deliver(frame, receiver_index, rx_time_s)``, called at ``rx_time_s``."""
@@ -121,6 +126,8 @@ class Medium:
     capture_threshold_db : float, optional
         Frame capture (off by default): a receiver decoding a frame switches to a new one that
         arrives at least this much stronger (dB); the first is then lost (``INTERFERENCE``).
+    post_reception : callable, optional
+        A post-reception loss stage (:data:`PostReception`, e.g. Gilbert–Elliott).
     """
 
     def __init__(
@@ -140,6 +147,7 @@ class Medium:
         subscribers: Sequence[FrameSubscriber] = (),
         on_deliver: DeliverCallback | None = None,
         capture_threshold_db: float | None = None,
+        post_reception: PostReception | None = None,
     ) -> None:
         power = np.asarray(tx_power_dbm, dtype=np.float64)
         if power.ndim != 1 or power.size == 0 or not np.all(np.isfinite(power)):
@@ -176,6 +184,7 @@ class Medium:
                 f"{capture_threshold_db!r}"
             )
         self.capture_threshold_db = capture_threshold_db
+        self._post_reception = post_reception
         self._links = LinkTable(
             positions_m, path_loss, self.freq_hz, power, self.cutoff_dbm, self.min_distance_m
         )
@@ -451,6 +460,12 @@ class Medium:
             decoded = cause == 0
         else:
             decoded = outcome.decoded
+        if self._post_reception is not None:
+            lost = self._post_reception(s, cand) & decoded
+            if np.count_nonzero(lost):
+                cause = np.array(cause, dtype=np.int8)
+                cause[lost] = _BIT_ERRORS
+                decoded = decoded & ~lost
 
         if self.subscribers:
             self._report_receptions(frame, on_air, cause, decoded, outcome.sinr_db, now)
