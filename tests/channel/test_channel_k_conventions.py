@@ -1,0 +1,50 @@
+"""K-factor conventions (channel.k_convention): each against its closed-form outage.
+
+For Rician power ζ with linear K_eff, 2(K_eff+1)ζ ~ χ'²(2, 2K_eff), so the outage at g is
+P(ζ < g) = 1 − Q₁(√(2K_eff), √(2(K_eff+1)g)). A convention only changes K_eff; E[ζ] = 1 always.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from channel.errors import ChannelParameterError
+from channel.fading import RicianFading, effective_k_factor
+
+N = 200_000
+Z = 4.5
+
+
+@pytest.mark.parametrize(
+    ("k", "convention", "k_eff"),
+    [(3.0, "linear", 3.0), (3.0, "db", 10**0.3), (3.0, "amplitude", 9.0), (-3.0, "db", 10**-0.3)],
+)
+def test_outage_matches_marcum_q(k: float, convention: str, k_eff: float) -> None:
+    assert effective_k_factor(k, convention) == pytest.approx(k_eff)
+    zeta = RicianFading(k_factor=k, k_convention=convention).power_gain(
+        np.random.default_rng(17), N
+    )
+    assert abs(zeta.mean() - 1.0) < Z * zeta.std() / math.sqrt(N)
+    for g in (0.05, 0.1, 0.3, 0.6):
+        p = float(stats.ncx2.cdf(2 * (k_eff + 1) * g, 2, 2 * k_eff))
+        assert abs(np.mean(zeta < g) - p) < Z * math.sqrt(p * (1 - p) / N)
+
+
+def test_conventions_disagree_where_they_should() -> None:
+    """3 read as dB (K = 2.0) and as amplitude (K = 9) give outages far apart at −10 dB."""
+    out = {
+        c: float(stats.ncx2.cdf(2 * (k + 1) * 0.1, 2, 2 * k))
+        for c, k in (("db", effective_k_factor(3, "db")), ("amplitude", 9.0))
+    }
+    assert out["db"] > 3 * out["amplitude"]
+
+
+def test_bad_convention_and_negative_linear_k() -> None:
+    with pytest.raises(ChannelParameterError, match="k_convention"):
+        RicianFading(k_convention="ratio")
+    with pytest.raises(ChannelParameterError, match="k_factor"):
+        RicianFading(k_factor=-1.0, k_convention="amplitude")
