@@ -28,12 +28,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from channel.correlated_fading import CorrelatedRicianFading
 from channel.fading import RayleighFading, RicianFading
 from channel.link import Channel
 from channel.nist import snr_for_per_db
 from channel.path_loss import FriisPathLoss
 from channel.rates import RATES
 from channel.reception import SinrReception, ThresholdReception, thermal_noise_dbm
+from channel.shadowing import LogNormalShadowing
+from cosim.net.links import FadingDraws, LinkStages
 
 F_HZ = 5.9e9
 TX_DBM = 20.0
@@ -262,10 +265,119 @@ def target_lines(rows: list[dict[str, float]]) -> list[str]:
     return lines
 
 
+MEMORY_N = 100
+MEMORY_FRAMES = 20_000
+
+
+def mean_per_call_s(fn: Callable[[], object], calls: int) -> float:
+    """Mean time of one call (s) over ``calls`` calls, after as many warm-up calls.
+
+    Block-drawn gains are regenerated every 81 frames of a sender; a long mean counts those
+    regenerations at their true rate (a best-of-short-repeats timer would not)."""
+    for _ in range(calls):
+        fn()
+    start = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return (time.perf_counter() - start) / calls
+
+
+def measure_memory(n_rx: int = MEMORY_N) -> dict[str, float]:
+    """Per-frame cost (s) of i.i.d. Rician against correlated Rician + shadowing, side by side.
+
+    ``n_rx + 1`` stations 0–800 m apart (all within the cut-off); frames cycle over the senders
+    1 ms apart, and the vehicles move every 100 frames (a 0.1 s motion step at 1000 frames/s).
+    *row*: the gains' row alone (the medium's ``next_row``); *medium*: a whole frame through
+    the :class:`~cosim.net.medium.Medium` (start, path loss when the vehicles moved, the row,
+    carrier sense, end, the threshold decision), no frame log.
+    """
+    import simpy
+
+    from cosim.net.medium import Medium
+
+    n = n_rx + 1
+    setup = np.random.default_rng(1)
+    pos0 = setup.uniform(0.0, 800.0, (n, 2))
+    speeds = setup.uniform(20.0, 35.0, n)
+    out: dict[str, float] = {}
+    for label in ("iid", "mem"):
+        env = simpy.Environment()
+        pos = [pos0.copy()]
+        rngs = [np.random.default_rng(i) for i in range(n)]
+        source: FadingDraws | LinkStages = FadingDraws(RicianFading(k_factor=K), rngs, n)
+        if label == "mem":
+            source = LinkStages(
+                CorrelatedRicianFading(k_factor=K), LogNormalShadowing(), rngs,
+                [f"v{i}" for i in range(n)], lambda env=env: env.now, F_HZ, 7,
+            )  # fmt: skip
+            source.on_motion(pos[0], speeds)
+        stages = source
+        medium = Medium(
+            env, lambda pos=pos: pos[0], FriisPathLoss(), stages, ThresholdReception(), F_HZ,
+            np.full(n, TX_DBM), rngs, [np.random.default_rng(i + n) for i in range(n)],
+        )  # fmt: skip
+        count = [0]
+
+        def row(stages: FadingDraws | LinkStages = stages) -> object:
+            count[0] += 1
+            return stages.next_row(count[0] % n)
+
+        def frame(
+            medium: Medium = medium,
+            env: simpy.Environment = env,
+            stages: FadingDraws | LinkStages = stages,
+            pos: list[np.ndarray] = pos,
+        ) -> None:
+            k = count[0] = count[0] + 1
+            if k % 100 == 0:
+                pos[0] = pos0 + np.outer(speeds, [env.now, 0.0])
+                if isinstance(stages, LinkStages):
+                    stages.on_motion(pos[0], speeds)
+            medium.start_transmission(medium.new_frame(k % n, FRAME_BYTES, RATE_MBPS, None))
+            env.run(until=env.now + 1e-3)
+
+        out[f"row_{label}"] = mean_per_call_s(row, MEMORY_FRAMES)
+        out[f"medium_{label}"] = mean_per_call_s(frame, MEMORY_FRAMES // 2)
+    return out
+
+
+def memory_section(r: dict[str, float]) -> str:
+    ratio_row = r["row_mem"] / r["row_iid"]
+    ratio_medium = r["medium_mem"] / r["medium_iid"]
+    added = (r["row_mem"] - r["row_iid"]) * 1e6
+    return "\n".join(
+        [
+            f"**Channels with memory, N = {MEMORY_N} receivers per frame** (`measure_memory`)",
+            "",
+            "| per frame | i.i.d. Rician K=3 (µs) | correlated Rician K=3 + log-normal "
+            "shadowing (µs) | ratio |",
+            "|---|---:|---:|---:|",
+            f"| gains' row alone (`next_row`) | {r['row_iid'] * 1e6:.1f} "
+            f"| {r['row_mem'] * 1e6:.1f} | {ratio_row:.1f}× |",
+            f"| whole frame through the medium | {r['medium_iid'] * 1e6:.1f} "
+            f"| {r['medium_mem'] * 1e6:.1f} | {ratio_medium:.2f}× |",
+            "",
+            f"Target ≤ 2× the i.i.d. model per frame: {ratio_medium:.2f}× through the medium — "
+            f"{'met' if ratio_medium <= 2.0 else 'NOT met'}. The row alone costs {added:.0f} µs "
+            "more: the i.i.d. row is a view into gains pre-drawn 81 frames at a time, while the "
+            "correlated row evaluates two Bessel functions, the conditional step and the LOS "
+            "phase of every link at the frame's own lag, the shadowing update, and the "
+            "counter-based (Philox4x32-10, NumPy) draws of both stages, generated 81 frames at "
+            "a time per sender.",
+        ]
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--markdown", type=Path, help="also write the section to this file")
+    parser.add_argument(
+        "--memory-only", action="store_true", help="only the channels-with-memory comparison"
+    )
     args = parser.parse_args()
+    if args.memory_only:
+        sys.stdout.write(memory_section(measure_memory()) + "\n")
+        return
     rician_rows = measure(sinr=False)
     threshold = table("Friis → Rician K=3 → threshold", rician_rows)
     rayleigh = table("Friis → Rayleigh → threshold", measure(sinr=False, rician=False))
@@ -277,7 +389,8 @@ def main() -> None:
     heading = "Targets (threshold model, Rician K = 3):"
     targets = "\n".join([heading, "", *target_lines(rician_rows)])
     note = f"_{machine}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}._"
-    report = "\n\n".join([INTRO, threshold, rayleigh, sinr, targets, note])
+    memory = memory_section(measure_memory())
+    report = "\n\n".join([INTRO, threshold, rayleigh, sinr, targets, memory, note])
     sys.stdout.write(report + "\n")
     if args.markdown:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)

@@ -269,6 +269,8 @@ def _batch(n: int, time_s: float, rng: np.random.Generator) -> LinkBatch:
         tx_position_m=tx,
         rx_position_m=pos,
         freq_hz=FREQ_HZ,
+        tx_travelled_m=time_s * 25.0,
+        rx_travelled_m=np.full(n, time_s * 20.0),
     )
 
 

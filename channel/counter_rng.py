@@ -49,17 +49,26 @@ def philox4x32(counter: U64Array, key: U64Array, rounds: int = ROUNDS) -> U64Arr
     ndarray of uint64, shape (4, ...)
         Four 32-bit output words per element.
     """
-    x0, x1, x2, x3 = (np.asarray(w, dtype=np.uint64) for w in counter)
     k0 = np.asarray(key[0], dtype=np.uint64)
     k1 = np.asarray(key[1], dtype=np.uint64)
+    shape = np.broadcast_shapes(np.shape(counter[0]), k0.shape)
+    x0, x1, x2, x3 = (np.broadcast_to(np.asarray(w, dtype=np.uint64), shape) for w in counter)
     for r in range(rounds):
         if r:
             k0 = (k0 + _W0) & _MASK32
             k1 = (k1 + _W1) & _MASK32
         p0 = x0 * _M0
         p1 = x2 * _M1
-        x0, x1, x2, x3 = (p1 >> _S32) ^ x1 ^ k0, p1 & _MASK32, (p0 >> _S32) ^ x3 ^ k1, p0 & _MASK32
-    return np.stack(np.broadcast_arrays(x0, x1, x2, x3))
+        hi1 = p1 >> _S32
+        hi1 ^= x1
+        hi1 ^= k0
+        hi0 = p0 >> _S32
+        hi0 ^= x3
+        hi0 ^= k1
+        p1 &= _MASK32
+        p0 &= _MASK32
+        x0, x1, x2, x3 = hi1, p1, hi0, p0
+    return np.stack((x0, x1, x2, x3))
 
 
 def mix64(x: U64Array) -> U64Array:
@@ -113,4 +122,7 @@ def complex_normals(keys: U64Array, counters: NDArray[np.int64]) -> NDArray[np.c
     u2 = ((out[2] << _S32) | out[3]) >> _S11
     radius = np.sqrt(-np.log((u1.astype(np.float64) + 1.0) * _TWO_M53))
     phase = u2.astype(np.float64) * (2.0 * np.pi * _TWO_M53)
-    return radius * np.exp(1j * phase)
+    out_c = np.empty(radius.shape, dtype=np.complex128)
+    np.multiply(radius, np.cos(phase), out=out_c.real)
+    np.multiply(radius, np.sin(phase), out=out_c.imag)
+    return out_c

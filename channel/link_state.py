@@ -133,6 +133,8 @@ class LinkState:
         self._blocks: dict[int, tuple[int, NDArray[np.complex128]]] = {}
         """Transmitter slot → (counter of row 0, complex normals (rows, known slots))."""
         self._last_rx: KeyArray | None = None
+        self._last_rx_given: KeyArray | None = None
+        """The array object last passed: the same object again is taken as the same keys."""
         self._last_slots: IntArray = np.zeros(0, dtype=np.intp)
         self._last_where: dict[int, tuple[object, ...]] = {}
 
@@ -141,8 +143,11 @@ class LinkState:
         return len(self._keys)
 
     def _slots(self, keys: KeyArray) -> IntArray:
+        if keys is self._last_rx_given:
+            return self._last_slots
         last = self._last_rx
-        if last is not None and (keys is last or np.array_equal(keys, last)):
+        if last is not None and np.array_equal(keys, last):
+            self._last_rx_given = keys
             return self._last_slots
         found = self._slot
         slots = np.empty(keys.shape[0], dtype=np.intp)
@@ -152,6 +157,7 @@ class LinkState:
                 s = self._add(k)
             slots[i] = s
         self._last_rx = keys.copy()
+        self._last_rx_given = keys
         self._last_slots = slots
         self._last_where = {}
         return slots
@@ -207,7 +213,8 @@ class LinkState:
         tx_key : int
             Key of the transmitter.
         rx_keys : ndarray of int64, shape (n,)
-            Keys of the receivers (distinct).
+            Keys of the receivers (distinct). Passing the same array object again is taken to
+            mean the same keys (so do not change a keys array in place between calls).
 
         Returns
         -------

@@ -5,9 +5,12 @@ WINNER+ B1, σ = 3 dB), spatially correlated after Gudmundson (1991):
 
     ρ = exp(−Δd / d_corr),   Δd = |Δp_tx| + |Δp_rx|,
 
-``Δp`` the displacement of each end since the pair's last update, so that a link decorrelates
-by how far its two ends have moved (a parked pair keeps its value; two cars driving side by
-side still decorrelate). Each update draws ``S_k = ρ S_{k-1} + σ √(1 − ρ²) n_k``, ``n_k ~ N(0,1)``,
+``|Δp|`` the distance each end has travelled since the pair's last update (the sum of its
+displacements over the motion steps in between: for straight motion exactly the displacement),
+so that a link decorrelates by how far its two ends have moved (a parked pair keeps its value;
+two cars driving side by side still decorrelate). Because both odometers only grow, Δd is the
+growth of their sum, which is what the state keeps (one number per pair, the same whichever
+end transmits). Each update draws ``S_k = ρ S_{k-1} + σ √(1 − ρ²) n_k``, ``n_k ~ N(0,1)``,
 which keeps every marginal exactly N(0, σ²). One value per unordered pair: both directions of
 a pair see the same shadowing (reciprocity). Links that share one vehicle (a→b and a→c) are
 independent: there is no site-to-site cross-correlation. Shadowing is exempt from the fading
@@ -53,8 +56,8 @@ class LogNormalShadowing:
     decorrelation_distance_m: float = param(
         25.0, "Gudmundson decorrelation distance d_corr (m, > 0): ρ = exp(−Δd/d_corr)"
     )
-    state_fields: ClassVar[tuple[str, ...]] = ("s_db", "x_lo_m", "y_lo_m", "x_hi_m", "y_hi_m")
-    """The value and the positions of both ends (lower key first) at the last update."""
+    state_fields: ClassVar[tuple[str, ...]] = ("s_db", "travelled_sum_m")
+    """The value and the sum of both ends' travelled distances at the last update."""
 
     def validate(self) -> Problems:
         """Every problem with the parameters, as ``(key, message)``."""
@@ -69,20 +72,21 @@ class LogNormalShadowing:
     def link_shadow_db(self, links: LinkBatch, rows: LinkRows) -> FloatArray:
         """Shadowing S (dB) per link, shape (n,) (see the module docstring)."""
         values = rows.values
-        n01 = rows.normals().real * _SQRT2
-        tx_lo = links.rx_keys > links.tx_key
-        rx_pos = links.rx_position_m
-        tx_pos = links.tx_position_m
-        lo_x = np.where(tx_lo, tx_pos[0], rx_pos[:, 0])
-        lo_y = np.where(tx_lo, tx_pos[1], rx_pos[:, 1])
-        hi_x = np.where(tx_lo, rx_pos[:, 0], tx_pos[0])
-        hi_y = np.where(tx_lo, rx_pos[:, 1], tx_pos[1])
-        moved = np.hypot(lo_x - values[1], lo_y - values[2])
-        moved += np.hypot(hi_x - values[3], hi_y - values[4])
-        new = np.isnan(values[0])
+        travelled = links.rx_travelled_m + links.tx_travelled_m
+        moved = travelled - values[1]
+        s = values[0]
+        new = np.isnan(s)
         moved[new] = np.inf
+        s[new] = 0.0
         rho = np.exp(moved * (-1.0 / self.decorrelation_distance_m))
-        s = np.where(new, 0.0, values[0]) * rho
-        s += (self.sigma_db * np.sqrt(1.0 - rho * rho)) * n01
-        rows.store(np.stack((s, lo_x, lo_y, hi_x, hi_y)))
-        return s
+        s *= rho
+        np.multiply(rho, rho, out=rho)
+        np.subtract(1.0, rho, out=rho)
+        np.sqrt(rho, out=rho)
+        rho *= rows.normals().real
+        rho *= self.sigma_db * _SQRT2  # the real part of a CN(0, 1) draw is N(0, 1/2)
+        s += rho
+        values[0] = s
+        values[1] = travelled
+        rows.store(values)
+        return s.copy()

@@ -55,6 +55,11 @@ class LinkBatch:
         Positions of the receivers (m).
     freq_hz : float
         Carrier frequency (Hz).
+    tx_travelled_m : float
+        Distance the transmitter has travelled since it appeared (m, non-decreasing; the sum
+        of its displacements between motion steps).
+    rx_travelled_m : ndarray, shape (n,)
+        The same for the receivers (m).
     """
 
     time_s: float
@@ -66,6 +71,8 @@ class LinkBatch:
     tx_position_m: FloatArray
     rx_position_m: FloatArray
     freq_hz: float
+    tx_travelled_m: float
+    rx_travelled_m: FloatArray
 
     @property
     def size(self) -> int:

@@ -313,6 +313,9 @@ class LinkStages:
             self._post = (post_reception, state)
         self._positions_m = np.zeros((n, 2))
         self._speeds_mps = np.zeros(n)
+        self._travelled_m = np.zeros(n)
+        """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
+        self._seen_motion = False
         self._distances: list[FloatArray | None] = [None] * n
 
     def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
@@ -324,6 +327,10 @@ class LinkStages:
                 f"expected positions ({self._n}, 2) and speeds ({self._n},), got {pos.shape} "
                 f"and {speed.shape}"
             )
+        if self._seen_motion:
+            step = pos - self._positions_m
+            self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
+        self._seen_motion = True
         self._positions_m = pos.copy()
         self._speeds_mps = speed.copy()
         self._distances = [None] * self._n
@@ -346,6 +353,8 @@ class LinkStages:
             tx_position_m=pos[sender],
             rx_position_m=pos,
             freq_hz=self._freq_hz,
+            tx_travelled_m=float(self._travelled_m[sender]),
+            rx_travelled_m=self._travelled_m,
         )
 
     def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
@@ -399,6 +408,8 @@ class LinkStages:
             tx_position_m=full.tx_position_m,
             rx_position_m=self._positions_m[receivers],
             freq_hz=self._freq_hz,
+            tx_travelled_m=full.tx_travelled_m,
+            rx_travelled_m=self._travelled_m[receivers],
         )
         rows = state.rows(links.tx_key, links.rx_keys)
         lost = call("post_reception", model, model.link_losses, links, rows)

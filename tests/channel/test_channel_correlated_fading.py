@@ -45,6 +45,8 @@ def batch(tx_key: int, time_s: float, distance_m: float = 80.0) -> LinkBatch:
         tx_position_m=np.zeros(2),
         rx_position_m=np.zeros((N_RX, 2)),
         freq_hz=F_HZ,
+        tx_travelled_m=0.0,
+        rx_travelled_m=np.zeros(N_RX),
     )
 
 
@@ -161,7 +163,7 @@ def test_frozen_channel_when_nobody_moves() -> None:
     state = LinkState(model.state_fields, 1, 0)
     links = LinkBatch(
         0.0, 1, RX_KEYS, np.full(N_RX, 50.0), 0.0, np.zeros(N_RX),
-        np.zeros(2), np.zeros((N_RX, 2)), F_HZ,
+        np.zeros(2), np.zeros((N_RX, 2)), F_HZ, 0.0, np.zeros(N_RX),
     )  # fmt: skip
     first = model.link_power_gain(links, state.rows(1, RX_KEYS))
     later = dataclasses.replace(links, time_s=5.0)

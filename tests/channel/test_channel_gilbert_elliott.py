@@ -32,7 +32,7 @@ def simulate(model: GilbertElliott, seed: int = 2) -> tuple[np.ndarray, np.ndarr
         for k in range(FRAMES):
             links = LinkBatch(
                 0.1 * k, tx, RX, np.full(N_RX, 50.0), 0.0, np.zeros(N_RX),
-                np.zeros(2), np.zeros((N_RX, 2)), 5.9e9,
+                np.zeros(2), np.zeros((N_RX, 2)), 5.9e9, 0.0, np.zeros(N_RX),
             )  # fmt: skip
             lost[rows_of, k] = model.link_losses(links, state.rows(tx, RX))
             bad[rows_of, k] = state.rows(tx, RX).values[0] > 0.5

@@ -18,11 +18,20 @@ Z = 4.5
 RX = np.arange(10_000, 10_000 + N_RX, dtype=np.int64)
 
 
-def batch(tx: int, rx_keys: np.ndarray, tx_pos: np.ndarray, rx_pos: np.ndarray) -> LinkBatch:
+def batch(
+    tx: int,
+    rx_keys: np.ndarray,
+    tx_pos: np.ndarray,
+    rx_pos: np.ndarray,
+    tx_travelled_m: float = 0.0,
+    rx_travelled_m: float = 0.0,
+) -> LinkBatch:
+    """Links with the ends at these positions, having travelled these distances so far."""
     n = rx_keys.shape[0]
     return LinkBatch(
-        0.0, tx, rx_keys, np.hypot(*(rx_pos - tx_pos).T), 0.0, np.zeros(n), tx_pos, rx_pos, 5.9e9
-    )
+        0.0, tx, rx_keys, np.hypot(*(rx_pos - tx_pos).T), 0.0, np.zeros(n), tx_pos, rx_pos,
+        5.9e9, tx_travelled_m, np.full(n, rx_travelled_m),
+    )  # fmt: skip
 
 
 def two_updates(model: LogNormalShadowing, move_tx_m: float, move_rx_m: float) -> np.ndarray:
@@ -37,7 +46,7 @@ def two_updates(model: LogNormalShadowing, move_tx_m: float, move_rx_m: float) -
         moved_rx = rx_pos + np.array([0.0, move_rx_m])
         moved_tx = p + np.array([move_tx_m, 0.0])
         out[1, cols] = model.link_shadow_db(
-            batch(tx, RX, moved_tx, moved_rx), state.rows(tx, RX)
+            batch(tx, RX, moved_tx, moved_rx, move_tx_m, move_rx_m), state.rows(tx, RX)
         )
     return out
 
