@@ -318,7 +318,7 @@ def measure_memory(n_rx: int = MEMORY_N) -> dict[str, float]:
         )  # fmt: skip
         count = [0]
 
-        def row(stages: FadingDraws | LinkStages = stages) -> object:
+        def row(stages: FadingDraws | LinkStages = stages, count: list[int] = count) -> object:
             count[0] += 1
             return stages.next_row(count[0] % n)
 
@@ -327,6 +327,7 @@ def measure_memory(n_rx: int = MEMORY_N) -> dict[str, float]:
             env: simpy.Environment = env,
             stages: FadingDraws | LinkStages = stages,
             pos: list[np.ndarray] = pos,
+            count: list[int] = count,
         ) -> None:
             k = count[0] = count[0] + 1
             if k % 100 == 0:

@@ -122,15 +122,19 @@ def check_model(
         "reception": _check_reception,
         "post_reception": _check_post_reception,
     }
-    saved_np, saved_py = np.random.get_state(), random.getstate()
+    saved_np, saved_py = np.random.get_state(), random.getstate()  # noqa: NPY002
     try:
         checks[stage](report, fresh)
     except Exception as exc:  # the model under test may raise anything
         report.errors.append(f"raised {type(exc).__name__}: {exc}")
     finally:  # a model that uses the global state must not leave the caller's changed
-        np.random.set_state(saved_np)
+        np.random.set_state(saved_np)  # noqa: NPY002
         random.setstate(saved_py)
     return report
+
+
+def _rng(seed: int) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(seed))
 
 
 def _values(report: CheckReport, what: str, out: Any, size: int, non_negative: bool) -> Any:
@@ -155,17 +159,17 @@ def _values(report: CheckReport, what: str, out: Any, size: int, non_negative: b
 
 
 def _global_state() -> tuple[Any, Any]:
-    return np.random.get_state(legacy=False), random.getstate()
+    return np.random.get_state(legacy=False), random.getstate()  # noqa: NPY002
 
 
 def _no_global_state(report: CheckReport, draw: Callable[[], Any]) -> None:
     """Same values under two different global states; the call leaves them untouched."""
-    np.random.seed(1)
+    np.random.seed(1)  # noqa: NPY002
     random.seed(1)
     before = _global_state()
     first = np.asarray(draw())
     after = _global_state()
-    np.random.seed(2)
+    np.random.seed(2)  # noqa: NPY002
     random.seed(2)
     second = np.asarray(draw())
     if not np.array_equal(first, second, equal_nan=True):
@@ -178,7 +182,9 @@ def _no_global_state(report: CheckReport, draw: Callable[[], Any]) -> None:
 
 def _check_path_loss(report: CheckReport, fresh: Callable[[], Any]) -> None:
     model = fresh()
-    one = _values(report, "gain_db, 1 receiver", model.gain_db(np.array([100.0]), FREQ_HZ), 1, False)
+    one = _values(
+        report, "gain_db, 1 receiver", model.gain_db(np.array([100.0]), FREQ_HZ), 1, False
+    )
     d = np.geomspace(1.0, 3000.0, 400)
     given = d.copy()
     many = _values(report, f"gain_db, {d.size} receivers", model.gain_db(d, FREQ_HZ), d.size, False)
@@ -226,29 +232,27 @@ def _mean_check(report: CheckReport, zeta: Any) -> None:
 
 def _check_v1_fading(report: CheckReport, fresh: Callable[[], Any]) -> None:
     model = fresh()
-    one = _values(
-        report, "power_gain(rng, 1)", model.power_gain(np.random.default_rng(SEED), 1), 1, True
-    )
+    one = _values(report, "power_gain(rng, 1)", model.power_gain(_rng(SEED), 1), 1, True)
     many = _values(
         report,
         f"power_gain(rng, {MANY})",
-        model.power_gain(np.random.default_rng(SEED), MANY),
+        model.power_gain(_rng(SEED), MANY),
         MANY,
         True,
     )
     if one is None or many is None:
         return
     report.passed.append("shapes and dtypes for 1 and many receivers; finite, non-negative")
-    again = np.asarray(fresh().power_gain(np.random.default_rng(SEED), MANY))
+    again = np.asarray(fresh().power_gain(_rng(SEED), MANY))
     if np.array_equal(again, many):
         report.passed.append("deterministic for a given stream")
     else:
         report.errors.append("two equal streams gave different gains")
-    _no_global_state(report, lambda: fresh().power_gain(np.random.default_rng(SEED), MANY))
+    _no_global_state(report, lambda: fresh().power_gain(_rng(SEED), MANY))
     zeta = _values(
         report,
         f"power_gain(rng, {MEAN_DRAWS})",
-        model.power_gain(np.random.default_rng(SEED + 1), MEAN_DRAWS),
+        model.power_gain(_rng(SEED + 1), MEAN_DRAWS),
         MEAN_DRAWS,
         True,
     )
@@ -282,7 +286,7 @@ def _run_link_stage(model: Any, n: int, steps: int, seed: int) -> list[Any]:
         for m in ("link_shadow_db", "link_power_gain", "link_losses")
         if callable(getattr(model, m, None))
     )
-    rng = np.random.default_rng(seed)
+    rng = _rng(seed)
     out = []
     for k in range(steps):
         links = _batch(n, 0.1 * k, rng)
@@ -350,7 +354,7 @@ def _check_reception(report: CheckReport, fresh: Callable[[], Any]) -> None:
         report.errors.append(f"sync_threshold_dbm(6) = {sync}, expected a finite dBm value")
     for n in (1, MANY):
         power = np.linspace(-100.0, -60.0, n)
-        out = model.decide(power, np.zeros(n), 6.0, 100, np.random.default_rng(SEED))
+        out = model.decide(power, np.zeros(n), 6.0, 100, _rng(SEED))
         for attr, kinds in (("decoded", "b"), ("cause", "iu"), ("sinr_db", "f")):
             value = np.asarray(getattr(out, attr, None))
             if value.shape != (n,) or value.dtype.kind not in kinds:
@@ -363,14 +367,13 @@ def _check_reception(report: CheckReport, fresh: Callable[[], Any]) -> None:
     report.passed.append("shapes and dtypes for 1 and many receivers")
     n = MANY
     power = np.linspace(-100.0, -60.0, n)
-    a = fresh().decide(power, np.zeros(n), 6.0, 100, np.random.default_rng(SEED))
-    b = fresh().decide(power, np.zeros(n), 6.0, 100, np.random.default_rng(SEED))
+    a = fresh().decide(power, np.zeros(n), 6.0, 100, _rng(SEED))
+    b = fresh().decide(power, np.zeros(n), 6.0, 100, _rng(SEED))
     if np.array_equal(a.decoded, b.decoded) and np.array_equal(a.cause, b.cause):
         report.passed.append("deterministic for a given stream")
     else:
         report.errors.append("two equal streams gave different decisions")
     _no_global_state(
         report,
-        lambda: fresh().decide(power, np.zeros(n), 6.0, 100, np.random.default_rng(SEED)).decoded,
+        lambda: fresh().decide(power, np.zeros(n), 6.0, 100, _rng(SEED)).decoded,
     )
-

@@ -71,13 +71,13 @@ def philox4x32(counter: U64Array, key: U64Array, rounds: int = ROUNDS) -> U64Arr
     return np.stack((x0, x1, x2, x3))
 
 
-def mix64(x: U64Array) -> U64Array:
+def mix64(x: U64Array | np.uint64) -> U64Array:
     """SplitMix64's finaliser (a bijection of uint64 with full avalanche), element-wise."""
     with np.errstate(over="ignore"):
         z = np.asarray(x, dtype=np.uint64) + _GOLDEN
         z = (z ^ (z >> np.uint64(30))) * _MIX1
         z = (z ^ (z >> np.uint64(27))) * _MIX2
-    return z ^ (z >> np.uint64(31))
+    return np.asarray(z ^ (z >> np.uint64(31)), dtype=np.uint64)
 
 
 def link_keys(seed: int, stream: int, tx_key: int, rx_keys: NDArray[np.int64]) -> U64Array:

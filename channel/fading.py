@@ -79,7 +79,9 @@ class RicianFading:
     ``K_eff`` of ``k_factor`` read in ``k_convention`` (:func:`effective_k_factor`).
     """
 
-    k_factor: float = param(3.0, "Rician K factor, line-of-sight to scattered power (see k_convention)")
+    k_factor: float = param(
+        3.0, "Rician K factor, line-of-sight to scattered power (see k_convention)"
+    )
     k_convention: str = param(
         "linear", f"how k_factor is read: {', '.join(K_CONVENTIONS)} (K_eff = K, 10^(K/10), K²)"
     )

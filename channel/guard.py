@@ -64,7 +64,9 @@ def checked(
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         example = arr[~np.isfinite(arr)][0]
         raise ChannelStageError(
-            stage, model_name(model), f"returned {bad} non-finite value(s) of {size}, e.g. {example}"
+            stage,
+            model_name(model),
+            f"returned {bad} non-finite value(s) of {size}, e.g. {example}",
         )
     if non_negative and size and arr.min() < 0.0:
         bad = int(np.count_nonzero(arr < 0.0))

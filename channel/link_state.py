@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,12 +80,12 @@ class LinkRows:
     __slots__ = ("_draws", "_state", "_where", "values")
 
     def __init__(
-        self, state: LinkState, where: tuple[object, ...], draws: NDArray[np.complex128]
+        self, state: LinkState, where: tuple[Any, ...], draws: NDArray[np.complex128]
     ) -> None:
         self._state = state
         self._where = where
         self._draws = draws
-        self.values: FloatArray = np.array(state._data[(slice(None), *where)])  # noqa: SLF001
+        self.values: FloatArray = np.array(state._data[(slice(None), *where)])
 
     def normals(self) -> NDArray[np.complex128]:
         """This update's circular complex normals ``w ~ CN(0, 1)``, shape (n,) (read-only)."""
@@ -92,7 +93,7 @@ class LinkRows:
 
     def store(self, values: FloatArray) -> None:
         """Write the links' new fields, shape (n_fields, n)."""
-        self._state._data[(slice(None), *self._where)] = values  # noqa: SLF001
+        self._state._data[(slice(None), *self._where)] = values
 
 
 class LinkState:
@@ -136,7 +137,7 @@ class LinkState:
         self._last_rx_given: KeyArray | None = None
         """The array object last passed: the same object again is taken as the same keys."""
         self._last_slots: IntArray = np.zeros(0, dtype=np.intp)
-        self._last_where: dict[int, tuple[object, ...]] = {}
+        self._last_where: dict[int, tuple[Any, ...]] = {}
 
     def __len__(self) -> int:
         """Number of vehicles seen."""
@@ -174,7 +175,7 @@ class LinkState:
             self._data = grown
         return s
 
-    def _where(self, tx: int, rx: IntArray) -> tuple[object, ...]:
+    def _where(self, tx: int, rx: IntArray) -> tuple[Any, ...]:
         where = self._last_where.get(tx)
         if where is None:
             n = rx.shape[0]
@@ -193,11 +194,7 @@ class LinkState:
         self._updates[tx] = count + 1
         block = self._blocks.get(tx)
         known = len(self._keys)
-        if (
-            block is None
-            or count - block[0] >= block[1].shape[0]
-            or block[1].shape[1] < known
-        ):
+        if block is None or count - block[0] >= block[1].shape[0] or block[1].shape[1] < known:
             rows = max(1, self._per_block // known)
             keys = link_keys(self.seed, self.stream, tx_key, np.asarray(self._keys, np.int64))
             counters = np.arange(count, count + rows, dtype=np.int64)[:, None]

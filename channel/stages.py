@@ -150,5 +150,8 @@ def as_link_fading(model: object, rng: np.random.Generator) -> LinkFadingModel:
 def new_state(model: LinkFadingModel | ShadowingModel, seed: int, stream: int) -> LinkState:
     """A fresh :class:`LinkState` for ``model`` (reciprocal for a shadowing model)."""
     return LinkState(
-        model.state_fields, seed, stream, reciprocal=callable(getattr(model, "link_shadow_db", None))
+        model.state_fields,
+        seed,
+        stream,
+        reciprocal=callable(getattr(model, "link_shadow_db", None)),
     )

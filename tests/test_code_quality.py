@@ -27,6 +27,9 @@ def test_mypy_is_clean() -> None:
     assert result.returncode == 0, result.stdout + result.stderr
 
 
+CHECKER_READS_GLOBAL_STATE = ("global numpy random state", "stdlib random")
+
+
 def test_library_has_no_global_random_state_prints_or_asserts() -> None:
     banned = {
         "global numpy random state": re.compile(
@@ -42,6 +45,12 @@ def test_library_has_no_global_random_state_prints_or_asserts() -> None:
             text = path.read_text(encoding="utf-8")
             for what, pattern in banned.items():
                 if what == "print in library code" and path.name in ("cli.py", "__main__.py"):
+                    continue
+                if what in CHECKER_READS_GLOBAL_STATE and path.relative_to(ROOT).as_posix() == (
+                    "channel/checker.py"
+                ):
+                    # the plug-in checker seeds, reads and restores the global states to catch
+                    # plug-ins that draw from them; it never draws from them itself
                     continue
                 for match in pattern.finditer(text):
                     line = text.count("\n", 0, match.start()) + 1

@@ -1,4 +1,4 @@
-"""The ``[channel]`` table: one model name per stage and their parameters, validated by the registry.
+"""The ``[channel]`` table: a model name per stage and their parameters, checked by the registry.
 
 Stages in order: ``path_loss`` → ``shadowing`` → ``fading`` → ``reception`` →
 ``post_reception`` (e.g. Gilbert–Elliott bursts). Parameters sit flat

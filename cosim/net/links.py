@@ -227,7 +227,7 @@ class FadingDraws:
 
 
 class FadingRows(Protocol):
-    """What the medium takes its per-frame gains from (:class:`FadingDraws`, :class:`LinkStages`)."""
+    """Where the medium takes per-frame gains from: :class:`FadingDraws` or :class:`LinkStages`."""
 
     def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
         """Gains (linear) and the same in dB of the next frame of ``sender``, (N,) each."""
@@ -237,7 +237,7 @@ class FadingRows(Protocol):
 def fading_rows(
     fading: FadingModel | FadingRows, rngs: Sequence[np.random.Generator], n_stations: int
 ) -> FadingRows:
-    """``fading`` if it already gives rows (a :class:`LinkStages`), else its :class:`FadingDraws`."""
+    """``fading`` if it already gives rows (a :class:`LinkStages`), else :class:`FadingDraws`."""
     if callable(getattr(fading, "next_row", None)):
         return fading  # type: ignore[return-value]
     return FadingDraws(fading, list(rngs), n_stations)  # type: ignore[arg-type]
@@ -380,7 +380,10 @@ class LinkStages:
         shadowing, state = self._shadowing
         rows = state.rows(links.tx_key, links.rx_keys)
         shadow_db = checked(
-            "shadowing", shadowing, call("shadowing", shadowing, shadowing.link_shadow_db, links, rows), n
+            "shadowing",
+            shadowing,
+            call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
+            n,
         )
         return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
 

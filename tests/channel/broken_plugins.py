@@ -65,7 +65,7 @@ class GlobalStateFading:
     """Draws from numpy's global state instead of the stream it is given."""
 
     def power_gain(self, rng: np.random.Generator, size: int) -> np.ndarray:
-        return np.random.exponential(1.0, size)
+        return np.random.exponential(1.0, size)  # noqa: NPY002 -- the fault under test
 
 
 @dataclass(frozen=True)

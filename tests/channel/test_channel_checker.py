@@ -48,10 +48,10 @@ def test_rejects_broken_plugins(spec: str, expected: str) -> None:
 
 
 def test_global_state_left_as_found() -> None:
-    np.random.seed(5)
-    before = np.random.get_state(legacy=False)
+    np.random.seed(5)  # noqa: NPY002 -- the checker must restore it
+    before = np.random.get_state(legacy=False)  # noqa: NPY002
     check_model("broken_plugins:GlobalStateFading")
-    assert str(np.random.get_state(legacy=False)) == str(before)
+    assert str(np.random.get_state(legacy=False)) == str(before)  # noqa: NPY002
 
 
 def test_non_monotone_path_loss_is_a_warning() -> None:

@@ -69,7 +69,10 @@ def corr_and_se(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """Sample correlation over all links and its standard error from the spread over the
     transmitters' batches of links (independent batches of 200)."""
     r = float(np.corrcoef(x, y)[0, 1])
-    per_tx = [np.corrcoef(a, b)[0, 1] for a, b in zip(x.reshape(N_TX, -1), y.reshape(N_TX, -1), strict=True)]
+    per_tx = [
+        np.corrcoef(a, b)[0, 1]
+        for a, b in zip(x.reshape(N_TX, -1), y.reshape(N_TX, -1), strict=True)
+    ]
     return r, float(np.std(per_tx, ddof=1)) / math.sqrt(N_TX)
 
 

@@ -75,7 +75,7 @@ def classic() -> tuple[GilbertElliott, np.ndarray, np.ndarray]:
 def test_sojourns_are_geometric_with_the_configured_means(
     classic: tuple[GilbertElliott, np.ndarray, np.ndarray],
 ) -> None:
-    model, _, bad = classic
+    _, _, bad = classic
     for runs_of, mean in ((runs(bad), 4.0), (runs(~bad), 20.0)):
         n = len(runs_of)
         length = np.array(runs_of)
@@ -107,7 +107,7 @@ def test_classic_mean_loss_and_run_lengths(
     ratios = lost.mean(axis=1)
     assert abs(ratios.mean() - model.mean_loss()) < Z * ratios.std(ddof=1) / math.sqrt(ratios.size)
     pmf = model.run_length_pmf(6)
-    np.testing.assert_allclose(pmf, [(0.75**(k - 1)) * 0.25 for k in range(1, 7)], rtol=1e-12)
+    np.testing.assert_allclose(pmf, [(0.75 ** (k - 1)) * 0.25 for k in range(1, 7)], rtol=1e-12)
 
 
 def test_partial_losses_mean_and_run_length_closed_form() -> None:
