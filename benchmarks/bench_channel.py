@@ -36,7 +36,8 @@ from channel.path_loss import FriisPathLoss
 from channel.rates import RATES
 from channel.reception import SinrReception, ThresholdReception, thermal_noise_dbm
 from channel.shadowing import LogNormalShadowing
-from cosim.net.links import FadingDraws, LinkStages
+from cosim.net.link_stages import LinkStages
+from cosim.net.links import FadingDraws
 
 F_HZ = 5.9e9
 TX_DBM = 20.0

@@ -43,7 +43,7 @@ from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import build_world
 from cosim.net.frames import Frame, FrameLog, FrameSubscriber, StationCounters
 from cosim.net.ideal import IdealNetwork, IdealStation
-from cosim.net.links import LinkStages, needs_link_stages
+from cosim.net.link_stages import LinkStages, needs_link_stages
 from cosim.net.medium import Medium
 from cosim.net.station import Station
 

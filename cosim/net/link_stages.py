@@ -1,0 +1,218 @@
+"""The channel stages that need time, vehicle ids and kinematics, as the medium calls them.
+
+:class:`LinkStages` gives the medium its per-frame row of gains (shadowing and/or fading with
+memory, v2 stages of :mod:`channel.stages`) and the post-reception losses (Gilbert–Elliott) of
+each frame, with the stages' per-link state and counter-based draws keyed by the vehicles' ids.
+Every output is checked where it is called (:mod:`channel.guard`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from channel.errors import ChannelStageError
+from channel.gilbert_elliott import NoPostReception, PostReceptionModel
+from channel.guard import call, checked, model_name
+from channel.link_state import LinkState, vehicle_keys
+from channel.shadowing import NoShadowing
+from channel.stages import LinkBatch, ShadowingModel, is_link_fading
+from cosim.net.frames import IndexArray
+from cosim.net.links import FadingDraws, PositionsShapeError
+
+FloatArray = NDArray[np.float64]
+
+SHADOWING_STREAM = 1
+"""Stream number of the shadowing stage's draws (``LinkState.stream``)."""
+FADING_STREAM = 2
+"""Stream number of a stateful fading stage's draws."""
+POST_RECEPTION_STREAM = 3
+"""Stream number of the post-reception stage's draws."""
+
+
+class LinkStages:
+    """Per-frame gain rows of the v2 stages: shadowing and/or fading with memory.
+
+    The ``k``-th frame of sender ``s`` gets one gain for every station (the sender's own entry is
+    meaningless): ``ζ · 10^(S/10)`` and ``10 log10 ζ + S`` with ``S`` the shadowing (dB) and ζ the
+    fading. A stateless fading model is still drawn by :class:`FadingDraws` from ``rngs``, so
+    turning shadowing on does not change the fading draws. State and draws of the v2 stages are
+    keyed by the vehicles' ids (:func:`channel.link_state.vehicle_keys`), seeded from ``seed``.
+    The medium selects candidate receivers by mean power *before* shadowing; with the default
+    cut-off 25 dB under the most sensitive rate, a σ = 3 dB shadowing would need an 8σ excursion
+    to lift an excluded station to decodable power.
+
+    Parameters
+    ----------
+    fading : FadingModel or LinkFadingModel
+        The fading stage (v1 or v2).
+    shadowing : ShadowingModel
+        The shadowing stage.
+    rngs : sequence of numpy.random.Generator, length N
+        One stream per sender, for a v1 fading model.
+    vehicle_ids : sequence of str, length N
+        Stable ids of the stations' vehicles.
+    clock : callable () -> float
+        Current time (s).
+    freq_hz : float
+        Carrier frequency (Hz).
+    seed : int
+        Root of the counter-based draws of the v2 stages.
+    """
+
+    def __init__(
+        self,
+        fading: Any,
+        shadowing: ShadowingModel,
+        rngs: Sequence[np.random.Generator],
+        vehicle_ids: Sequence[str],
+        clock: Callable[[], float],
+        freq_hz: float,
+        seed: int,
+        post_reception: PostReceptionModel | None = None,
+    ) -> None:
+        n = len(vehicle_ids)
+        self._n = n
+        self._keys = vehicle_keys(vehicle_ids)
+        self._clock = clock
+        self._freq_hz = float(freq_hz)
+        self._shadowing: tuple[ShadowingModel, LinkState] | None = None
+        if not isinstance(shadowing, NoShadowing):
+            state = LinkState(shadowing.state_fields, seed, SHADOWING_STREAM, reciprocal=True)
+            self._shadowing = (shadowing, state)
+        self._stateless: FadingDraws | None = None
+        self._fading: tuple[Any, LinkState] | None = None
+        if is_link_fading(fading):
+            self._fading = (fading, LinkState(fading.state_fields, seed, FADING_STREAM))
+        else:
+            self._stateless = FadingDraws(fading, list(rngs), n)
+        self._post: tuple[PostReceptionModel, LinkState] | None = None
+        if post_reception is not None and not isinstance(post_reception, NoPostReception):
+            state = LinkState(post_reception.state_fields, seed, POST_RECEPTION_STREAM)
+            self._post = (post_reception, state)
+        self._positions_m = np.zeros((n, 2))
+        self._speeds_mps = np.zeros(n)
+        self._travelled_m = np.zeros(n)
+        """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
+        self._seen_motion = False
+        self._distances: list[FloatArray | None] = [None] * n
+
+    def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
+        """Take the vehicles' positions (N, 2) (m) and speeds (N,) (m/s) after a motion tick."""
+        pos = np.asarray(positions_m, dtype=np.float64)
+        speed = np.asarray(speeds_mps, dtype=np.float64)
+        if pos.shape != (self._n, 2) or speed.shape != (self._n,):
+            raise PositionsShapeError(
+                f"expected positions ({self._n}, 2) and speeds ({self._n},), got {pos.shape} "
+                f"and {speed.shape}"
+            )
+        if self._seen_motion:
+            step = pos - self._positions_m
+            self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
+        self._seen_motion = True
+        self._positions_m = pos.copy()
+        self._speeds_mps = speed.copy()
+        self._distances = [None] * self._n
+
+    def batch(self, sender: int) -> LinkBatch:
+        """The links of ``sender`` to every station, now."""
+        dist = self._distances[sender]
+        pos = self._positions_m
+        if dist is None:
+            delta = pos - pos[sender]
+            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+            self._distances[sender] = dist
+        return LinkBatch(
+            time_s=float(self._clock()),
+            tx_key=int(self._keys[sender]),
+            rx_keys=self._keys,
+            distance_m=dist,
+            tx_speed_mps=float(self._speeds_mps[sender]),
+            rx_speed_mps=self._speeds_mps,
+            tx_position_m=pos[sender],
+            rx_position_m=pos,
+            freq_hz=self._freq_hz,
+            tx_travelled_m=float(self._travelled_m[sender]),
+            rx_travelled_m=self._travelled_m,
+        )
+
+    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
+        links = self.batch(sender)
+        n = self._n
+        if self._stateless is not None:
+            zeta, fade_db = self._stateless.next_row(sender)
+        else:
+            fading, state = self._fading  # type: ignore[misc]
+            rows = state.rows(links.tx_key, links.rx_keys)
+            zeta = checked(
+                "fading",
+                fading,
+                call("fading", fading, fading.link_power_gain, links, rows),
+                n,
+                non_negative=True,
+            )
+            with np.errstate(divide="ignore"):
+                fade_db = 10.0 * np.log10(zeta)
+        if self._shadowing is None:
+            return zeta, fade_db
+        shadowing, state = self._shadowing
+        rows = state.rows(links.tx_key, links.rx_keys)
+        shadow_db = checked(
+            "shadowing",
+            shadowing,
+            call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
+            n,
+        )
+        return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
+
+    @property
+    def has_post_reception(self) -> bool:
+        """Whether a post-reception stage (e.g. Gilbert–Elliott) is on."""
+        return self._post is not None
+
+    def post_reception_losses(self, sender: int, receivers: IndexArray) -> NDArray[np.bool_]:
+        """Step the post-reception stage of the links ``sender → receivers``; True where lost.
+
+        Called once per frame, at its end, for its candidate receivers (sorted indices).
+        """
+        if self._post is None:
+            return np.zeros(receivers.shape[0], dtype=bool)
+        model, state = self._post
+        full = self.batch(sender)
+        links = LinkBatch(
+            time_s=full.time_s,
+            tx_key=full.tx_key,
+            rx_keys=self._keys[receivers],
+            distance_m=full.distance_m[receivers],
+            tx_speed_mps=full.tx_speed_mps,
+            rx_speed_mps=self._speeds_mps[receivers],
+            tx_position_m=full.tx_position_m,
+            rx_position_m=self._positions_m[receivers],
+            freq_hz=self._freq_hz,
+            tx_travelled_m=full.tx_travelled_m,
+            rx_travelled_m=self._travelled_m[receivers],
+        )
+        rows = state.rows(links.tx_key, links.rx_keys)
+        lost = call("post_reception", model, model.link_losses, links, rows)
+        arr = np.asarray(lost)
+        if arr.shape != (receivers.shape[0],) or arr.dtype != np.bool_:
+            raise ChannelStageError(
+                "post_reception",
+                model_name(model),
+                f"returned shape {arr.shape} and dtype {arr.dtype}, expected "
+                f"({receivers.shape[0]},) of bool",
+            )
+        return arr
+
+
+def needs_link_stages(fading: object, shadowing: object, post_reception: object = None) -> bool:
+    """Whether a run needs :class:`LinkStages`: v2 fading, shadowing or a post-reception stage."""
+    return (
+        is_link_fading(fading)
+        or not isinstance(shadowing, NoShadowing)
+        or not (post_reception is None or isinstance(post_reception, NoPostReception))
+    )
