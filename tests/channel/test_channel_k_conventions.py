@@ -48,3 +48,41 @@ def test_bad_convention_and_negative_linear_k() -> None:
         RicianFading(k_convention="ratio")
     with pytest.raises(ChannelParameterError, match="k_factor"):
         RicianFading(k_factor=-1.0, k_convention="amplitude")
+
+
+PAPER_K = (3.0, 2.6, 1.8, 0.0)
+PAPER_LOSS = {18: (0.0025, 0.0037, 0.0099, 0.0310), 27: (0.0037, 0.0074, 0.0160, 0.0410)}
+"""The paper's packet-loss table (docs/results.md), per data rate, for K = 3, 2.6, 1.8, 0."""
+
+
+def outage(k_eff: float, margin_db: float) -> float:
+    g = 10 ** (-margin_db / 10)
+    return float(stats.ncx2.cdf(2 * (k_eff + 1) * g, 2, 2 * k_eff)) if k_eff else 1 - math.exp(-g)
+
+
+def worst_factor(convention: str, margins_db: dict[int, float]) -> float:
+    """Largest factor between i.i.d. Rician outage and the paper's loss over its rows."""
+    worst = 1.0
+    for rate, margin in margins_db.items():
+        for k, paper in zip(PAPER_K, PAPER_LOSS[rate], strict=True):
+            ratio = outage(effective_k_factor(k, convention), margin) / paper
+            worst = max(worst, ratio, 1 / ratio)
+    return worst
+
+
+@pytest.mark.parametrize(
+    ("convention", "margin_18_db", "expected_worst"), [("linear", 19.12, 2.5), ("db", 20.18, 4.4),
+                                                       ("amplitude", 12.51, 7.7)]
+)  # fmt: skip
+def test_no_convention_fits_the_paper_loss_table(
+    convention: str, margin_18_db: float, expected_worst: float
+) -> None:
+    """One geometry: the 27 Mbps margin is 5 dB under the 18 Mbps one (−73 / −68 dBm).
+
+    ``margin_18_db`` is the least-squares fit in log loss (docs/results.md); no margin does
+    better than a factor 2 on every row, whatever the convention.
+    """
+    best = worst_factor(convention, {18: margin_18_db, 27: margin_18_db - 5.0})
+    assert best == pytest.approx(expected_worst, abs=0.06)
+    scan = [worst_factor(convention, {18: m, 27: m - 5.0}) for m in np.arange(5.0, 30.0, 0.05)]
+    assert min(scan) > 2.0
