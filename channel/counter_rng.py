@@ -94,35 +94,60 @@ def link_keys(seed: int, stream: int, tx_key: int, rx_keys: NDArray[np.int64]) -
     return np.stack((h & _MASK32, h >> _S32))
 
 
-_TWO_M53 = 2.0**-53
-_S11 = np.uint64(11)
+_TWO_M32 = 2.0**-32
+
+
+def _box_muller(w_radius: U64Array, w_phase: U64Array) -> NDArray[np.complex128]:
+    """``√(−ln u₁) e^{2πi u₂}`` from 32-bit words, ``u₁ = (w + 1)/2³² ∈ (0, 1]``, ``u₂ = w/2³²``."""
+    radius = np.sqrt(-np.log((w_radius.astype(np.float64) + 1.0) * _TWO_M32))
+    phase = w_phase.astype(np.float64) * (2.0 * np.pi * _TWO_M32)
+    out = np.empty(radius.shape, dtype=np.complex128)
+    np.multiply(radius, np.cos(phase), out=out.real)
+    np.multiply(radius, np.sin(phase), out=out.imag)
+    return out
+
+
+def _philox_words(keys: U64Array, counters: NDArray[np.int64]) -> U64Array:
+    c = np.asarray(counters).astype(np.uint64)
+    zero = np.zeros_like(c)
+    return philox4x32(np.stack((c & _MASK32, c >> _S32, zero, zero)), keys[:, None, :])
 
 
 def complex_normals(keys: U64Array, counters: NDArray[np.int64]) -> NDArray[np.complex128]:
-    """Circular complex normals ``w ~ CN(0, 1)`` (``E|w|² = 1``) at ``(key, counter)``.
+    """Circular complex normals ``w ~ CN(0, 1)`` (``E|w|² = 1``) of draw numbers ``counters``.
+
+    Draw ``k`` of a link is Box–Muller on one half of the Philox output at counter ``k >> 1``:
+    words 0, 1 for even ``k``, words 2, 3 for odd ``k`` (32-bit uniforms), so one Philox call
+    serves two draws. ``|w|²`` is Exp(1) (truncated at 32 ln 2 = 22.2, probability 2⁻³²) and
+    the phase uniform, so real and imaginary parts are independent N(0, ½).
 
     Parameters
     ----------
     keys : ndarray of uint64, shape (2, n)
         Link keys (:func:`link_keys`).
     counters : ndarray of int64, shape (m, 1) or (m, n) or scalar
-        Draw numbers (≥ 0, < 2⁶⁴); broadcast against the links.
+        Draw numbers (≥ 0); broadcast against the links.
 
     Returns
     -------
-    ndarray of complex128, shape (m, n) (broadcast of the inputs)
-        ``w = √(−ln u₁) · exp(2πi u₂)`` (Box–Muller), ``u₁ ∈ (0, 1]`` and ``u₂ ∈ [0, 1)`` each
-        from 53 bits of one Philox output (words 0, 1 and 2, 3). ``|w|²`` is Exp(1) and the
-        phase uniform, so real and imaginary parts are independent N(0, ½).
+    ndarray of complex128, shape (m, n) (the broadcast shape)
     """
-    c = np.asarray(counters).astype(np.uint64)
-    zero = np.zeros_like(c)
-    out = philox4x32(np.stack((c & _MASK32, c >> _S32, zero, zero)), keys[:, None, :])
-    u1 = ((out[0] << _S32) | out[1]) >> _S11  # the top 53 of 64 bits
-    u2 = ((out[2] << _S32) | out[3]) >> _S11
-    radius = np.sqrt(-np.log((u1.astype(np.float64) + 1.0) * _TWO_M53))
-    phase = u2.astype(np.float64) * (2.0 * np.pi * _TWO_M53)
-    out_c = np.empty(radius.shape, dtype=np.complex128)
-    np.multiply(radius, np.cos(phase), out=out_c.real)
-    np.multiply(radius, np.sin(phase), out=out_c.imag)
-    return out_c
+    c = np.asarray(counters, dtype=np.int64)
+    out = _philox_words(keys, c >> 1)
+    odd = (c & 1).astype(bool)
+    return _box_muller(np.where(odd, out[2], out[0]), np.where(odd, out[3], out[1]))
+
+
+def complex_normal_block(keys: U64Array, start: int, rows: int) -> NDArray[np.complex128]:
+    """``complex_normals(keys, arange(start, start + rows)[:, None])``, shape (rows, n), with
+    one Philox call per pair of draws."""
+    first, last = start >> 1, (start + rows - 1) >> 1
+    out = _philox_words(keys, np.arange(first, last + 1, dtype=np.int64)[:, None])
+    pairs, n = out.shape[1], out.shape[2]
+    radius = np.empty((pairs, 2, n), dtype=np.uint64)
+    radius[:, 0], radius[:, 1] = out[0], out[2]
+    phase = np.empty((pairs, 2, n), dtype=np.uint64)
+    phase[:, 0], phase[:, 1] = out[1], out[3]
+    skip = start & 1
+    rows_of = slice(skip, skip + rows)
+    return _box_muller(radius.reshape(2 * pairs, n)[rows_of], phase.reshape(2 * pairs, n)[rows_of])

@@ -60,7 +60,9 @@ def checked(
         raise ChannelStageError(
             stage, model_name(model), f"returned shape {arr.shape}, expected ({size},)"
         )
-    if not np.isfinite(arr).all():
+    # one reduction on the good path: a NaN or ±inf anywhere makes the sum non-finite (a sum
+    # of finite gains or dB values cannot overflow)
+    if not np.isfinite(arr.sum()):
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         example = arr[~np.isfinite(arr)][0]
         raise ChannelStageError(

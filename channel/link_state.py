@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from channel.counter_rng import complex_normals, link_keys
+from channel.counter_rng import complex_normal_block, link_keys
 from channel.errors import ChannelParameterError
 
 FloatArray = NDArray[np.float64]
@@ -138,6 +138,8 @@ class LinkState:
         """The array object last passed: the same object again is taken as the same keys."""
         self._last_slots: IntArray = np.zeros(0, dtype=np.intp)
         self._last_where: dict[int, tuple[Any, ...]] = {}
+        self._last_slice: slice | None = None
+        """``slice(0, n)`` when the last receivers' slots are exactly ``0 .. n-1``."""
 
     def __len__(self) -> int:
         """Number of vehicles seen."""
@@ -160,6 +162,9 @@ class LinkState:
         self._last_rx = keys.copy()
         self._last_rx_given = keys
         self._last_slots = slots
+        n = slots.shape[0]
+        contiguous = n > 0 and slots[0] == 0 and bool(np.all(np.diff(slots) == 1))
+        self._last_slice = slice(0, n) if contiguous else None
         self._last_where = {}
         return slots
 
@@ -178,12 +183,11 @@ class LinkState:
     def _where(self, tx: int, rx: IntArray) -> tuple[Any, ...]:
         where = self._last_where.get(tx)
         if where is None:
-            n = rx.shape[0]
-            contiguous = n > 0 and rx[0] == 0 and rx[-1] == n - 1 and bool(np.all(np.diff(rx) == 1))
+            columns = self._last_slice if rx is self._last_slots else None
             if self.reciprocal:
                 where = (np.minimum(rx, tx), np.maximum(rx, tx))
-            elif contiguous:
-                where = (tx, slice(0, n))
+            elif columns is not None:
+                where = (tx, columns)
             else:
                 where = (tx, rx)
             self._last_where[tx] = where
@@ -197,10 +201,10 @@ class LinkState:
         if block is None or count - block[0] >= block[1].shape[0] or block[1].shape[1] < known:
             rows = max(1, self._per_block // known)
             keys = link_keys(self.seed, self.stream, tx_key, np.asarray(self._keys, np.int64))
-            counters = np.arange(count, count + rows, dtype=np.int64)[:, None]
-            block = (count, complex_normals(keys, counters))
+            block = (count, complex_normal_block(keys, count, rows))
             self._blocks[tx] = block
-        return block[1][count - block[0], rx]
+        columns = self._last_slice if rx is self._last_slots else None
+        return block[1][count - block[0], rx if columns is None else columns]
 
     def rows(self, tx_key: int, rx_keys: KeyArray) -> LinkRows:
         """The links ``tx_key → rx_keys`` for one update (advances the transmitter's counter).
@@ -221,4 +225,5 @@ class LinkState:
         tx = self._slot.get(int(tx_key))
         if tx is None:
             tx = self._add(int(tx_key))
-        return LinkRows(self, self._where(tx, rx), self._draw(tx, int(tx_key), rx))
+        where = self._where(tx, rx)
+        return LinkRows(self, where, self._draw(tx, int(tx_key), rx))

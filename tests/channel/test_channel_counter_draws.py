@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from channel.counter_rng import complex_normals, link_keys, philox4x32
+from channel.counter_rng import complex_normal_block, complex_normals, link_keys, philox4x32
 from channel.errors import ChannelParameterError
 from channel.link_state import LinkState, vehicle_key, vehicle_keys
 
@@ -66,7 +66,7 @@ def test_draws_do_not_depend_on_other_links_or_blocks() -> None:
     unblocked = state_draws([everyone] * 5, 1)
     for key in ((42, 12), (42, 17)):
         assert partial[key] == full[key] == unblocked[key]
-    # the k-th update of link (42, r) is the Philox draw at counter k: equal to a direct loop
+    # the k-th update of link (42, r) is draw number k (Philox counter k >> 1): a direct call
     keys = link_keys(77, 3, 42, np.array([17], dtype=np.int64))
     direct = [complex(complex_normals(keys, np.int64(k)).ravel()[0]) for k in range(5)]
     assert full[(42, 17)] == pytest.approx(direct, abs=0)
@@ -87,3 +87,11 @@ def test_vehicle_keys_are_stable_and_distinct() -> None:
     assert np.unique(keys).size == 600 and keys.max() < 2**32
     with pytest.raises(ChannelParameterError, match="share link key"):
         vehicle_keys(["a", "b", "a"])
+
+
+def test_block_equals_direct_draws_at_any_start() -> None:
+    keys = link_keys(5, 1, 2, np.arange(7, dtype=np.int64))
+    for start, rows in ((0, 5), (3, 4), (10, 1), (7, 9)):
+        block = complex_normal_block(keys, start, rows)
+        direct = complex_normals(keys, np.arange(start, start + rows, dtype=np.int64)[:, None])
+        np.testing.assert_array_equal(block, direct)
