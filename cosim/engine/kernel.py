@@ -172,6 +172,7 @@ class Simulation:
             self.subscribe_ticks(lambda _now_s: stages.on_motion(
                 world.positions_m(), world.states().speed_mps
             ))  # fmt: skip
+            self.subscribe_population(lambda *_: stages.set_vehicle_ids(tuple(world.names)))
             fading = stages
         self.medium = Medium(
             self.env,

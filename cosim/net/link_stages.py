@@ -100,6 +100,15 @@ class LinkStages:
         self._seen_motion = False
         self._distances: list[FloatArray | None] = [None] * n
 
+    def set_vehicle_ids(self, vehicle_ids: Sequence[str]) -> None:
+        """Take the stations' current vehicle ids (a slot reused by a new vehicle gets a new key,
+        so the newcomer inherits no state and no draws)."""
+        keys = vehicle_keys(vehicle_ids)
+        if keys.shape != self._keys.shape:
+            raise PositionsShapeError(f"expected {self._n} vehicle ids, got {keys.shape[0]}")
+        if not np.array_equal(keys, self._keys):
+            self._keys = keys
+
     def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
         """Take the vehicles' positions (N, 2) (m) and speeds (N,) (m/s) after a motion tick."""
         pos = np.asarray(positions_m, dtype=np.float64)

@@ -126,3 +126,20 @@ def test_run_with_every_new_stage_is_reproducible(tmp_path: Path) -> None:
 def test_vehicle_keys_are_the_state_keys() -> None:
     keys = vehicle_keys(["leader", "follower"])
     assert keys.dtype == np.int64 and keys[0] != keys[1]
+
+
+def test_a_reused_slot_inherits_no_state() -> None:
+    """With fading off the row is the shadowing: a→b keeps its value while nobody moves; the
+    vehicle that takes over slot 2 gets a fresh pair state."""
+    rngs = [np.random.Generator(np.random.PCG64(i)) for i in range(3)]
+    stages = LinkStages(
+        build("fading", "none", {}), build("shadowing", "log_normal", {}), rngs,
+        ["a", "b", "c"], lambda: 0.0, 5.9e9, 1,
+    )  # fmt: skip
+    stages.on_motion(np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]]), np.zeros(3))
+    first = stages.next_row(0)[1]
+    np.testing.assert_array_equal(stages.next_row(0)[1], first)
+    stages.set_vehicle_ids(["a", "b", "d"])
+    after = stages.next_row(0)[1]
+    assert after[1] == first[1]
+    assert after[2] != first[2]
