@@ -23,8 +23,8 @@ from channel.protocols import FadingModel, LossCause, PathLossModel
 from channel.reception import as_reception_model
 from cosim.net.cbr import CBR_THRESHOLD_DBM, CBR_WINDOW_S, BusyRatioTracker
 from cosim.net.frames import Frame, FrameSubscriber, IndexArray
-from cosim.net.links import FadingDraws, LinkTable, SenderLinks
-from cosim.net.on_air import SEN, OnAirState, combine_causes
+from cosim.net.links import FadingRows, LinkTable, SenderLinks, fading_rows
+from cosim.net.on_air import PRO, SEN, OnAirState, combine_causes
 from cosim.net.phy import airtime_s
 
 logger = logging.getLogger(__name__)
@@ -85,6 +85,10 @@ class CarrierSense(NamedTuple):
     idle_since_s: float
 
 
+PostReception = Callable[[int, IndexArray], NDArray[np.bool_]]
+"""``lost(sender, receivers)``: a post-reception stage's losses of one frame (True = lost), stepped
+once per frame at its end; a decoded frame it loses is recorded as ``PRO``."""
+
 DeliverCallback = Callable[[Frame, int, float], Any]
 """``on_deliver(frame, receiver_index, rx_time_s)``, called at ``rx_time_s``."""
 
@@ -135,6 +139,8 @@ class Medium:
         ``on_deliver(frame, receiver_index, rx_time_s)`` for each decoded frame, at its arrival.
     cbr_window_s, cbr_threshold_dbm : float
         Channel busy ratio window (s) and threshold (dBm), ETSI TS 102 687: 0.1 s, −85 dBm.
+    post_reception : callable, optional
+        A post-reception loss stage (:data:`PostReception`, e.g. Gilbert–Elliott).
     """
 
     def __init__(
@@ -142,7 +148,7 @@ class Medium:
         env: simpy.Environment,
         positions_m: Callable[[], NDArray[np.float64]],
         path_loss: PathLossModel,
-        fading: FadingModel,
+        fading: FadingModel | FadingRows,
         reception: object,
         freq_hz: float,
         tx_power_dbm: NDArray[np.float64] | Sequence[float],
@@ -160,6 +166,7 @@ class Medium:
         on_deliver: DeliverCallback | None = None,
         cbr_window_s: float = CBR_WINDOW_S,
         cbr_threshold_dbm: float = CBR_THRESHOLD_DBM,
+        post_reception: PostReception | None = None,
     ) -> None:
         power = np.asarray(tx_power_dbm, dtype=np.float64)
         if power.ndim != 1 or power.size == 0 or not np.all(np.isfinite(power)):
@@ -208,6 +215,7 @@ class Medium:
         self.subscribers = tuple(subscribers)
         self._out_of_range_wanted = any(sub.wants_out_of_range for sub in self.subscribers)
         self.on_deliver = on_deliver
+        self._post_reception = post_reception
         self._links = LinkTable(
             positions_m,
             path_loss,
@@ -217,7 +225,7 @@ class Medium:
             self.min_distance_m,
             self.window_base_s,
         )
-        self._fading = FadingDraws(fading, list(link_rngs), n)
+        self._fading = fading_rows(fading, link_rngs, n)
         self._reception = as_reception_model(reception)
         self._decision_rngs = list(decision_rngs)
         self.air = OnAirState(n, cca_threshold_dbm, ed_threshold_dbm, frame_capture_db)
@@ -417,6 +425,12 @@ class Medium:
         )
         cause = combine_causes(outcome.cause, fr.status, fr.touched, fr.detected, all_detected)
         decoded = cause == 0
+        if self._post_reception is not None:
+            lost = self._post_reception(s, cand) & decoded
+            if np.count_nonzero(lost):
+                cause = np.array(cause, dtype=np.int8)
+                cause[lost] = PRO
+                decoded = decoded & ~lost
 
         if self.subscribers:
             rx_time = now + links.delay_s
