@@ -40,11 +40,12 @@ from cosim.config.scenario import Scenario, load_scenario
 from cosim.engine.kernel import Simulation
 from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.net.edca import access_category
-from cosim.net.frames import Frame, FrameLog
+from cosim.net.frames import Frame
 from cosim.net.links import FadingDraws
 from cosim.net.medium import Medium
 from cosim.net.phy import SPEED_OF_LIGHT_MPS, airtime_s
 from cosim.net.station import Station
+from cosim.outputs.frame_log import FrameLog
 
 ROOT = Path(__file__).resolve().parents[1]
 FloatArray = NDArray[np.float64]

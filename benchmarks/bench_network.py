@@ -24,9 +24,10 @@ from simpy.core import EventPriority
 from simpy.events import NORMAL
 
 from channel.registry import build
-from cosim.net.frames import Frame, FrameLog
+from cosim.net.frames import Frame
 from cosim.net.medium import Medium
 from cosim.net.station import Station
+from cosim.outputs.frame_log import FrameLog
 
 BEACON_PERIOD_S = 0.1
 FRAME_BYTES = 74

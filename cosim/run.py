@@ -14,9 +14,11 @@ from cosim.awareness.models import obtain_models
 from cosim.config.scenario import Scenario
 from cosim.engine.completed import CompletedRun
 from cosim.engine.kernel import Simulation
+from cosim.engine.worlds import build_world
 from cosim.outputs.atomic import staged_directory
 from cosim.outputs.report import format_report
 from cosim.outputs.results import build_summary, write_run
+from cosim.outputs.run_outputs import RunOutputs
 
 logger = logging.getLogger(__name__)
 
@@ -47,15 +49,24 @@ class RunResult:
         return format_report(self.summary, self.wall_s)
 
 
-def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
-    """Build and run the simulation of ``scenario`` (no files written)."""
+def simulate(
+    scenario: Scenario, *, progress: bool = False, outputs: RunOutputs | None = None
+) -> CompletedRun:
+    """Build and run the simulation of ``scenario``; its logs stream to ``outputs`` if given
+    (else they are kept in memory and no file is written)."""
     bank: AwarenessBank | None = None
     origin: str | None = None
     if scenario.awareness.enabled:
         models = obtain_models(scenario)
         bank = AwarenessBank(models)
         origin = models.origin
-    sim = Simulation(scenario, content_policy=bank)
+    sim = Simulation(
+        scenario,
+        outputs.world if outputs is not None else None,
+        content_policy=bank,
+        frame_subscribers=outputs.frame_subscribers if outputs is not None else (),
+        records=outputs,
+    )
     done = CompletedRun(sim, bank, origin)
     if not progress:
         sim.run()
@@ -83,9 +94,10 @@ def run_scenario(
     """Simulate ``scenario`` and publish its results in ``out_dir`` (see :func:`cosim.api.run`)."""
     start = time.perf_counter()
     with staged_directory(out_dir, force=force) as staging:
-        done = simulate(scenario, progress=progress)
-        summary = build_summary(done)
-        write_run(done, staging, summary, plots=plots)
+        outputs = RunOutputs(scenario, build_world(scenario), staging)
+        done = simulate(scenario, progress=progress, outputs=outputs)
+        summary = build_summary(done, outputs.aggregates)
+        write_run(done, staging, summary, outputs, plots=plots)
     wall_s = time.perf_counter() - start
     logger.info(
         "%s: %.1f s simulated in %.2f s wall", scenario.name, scenario.scenario.duration_s, wall_s

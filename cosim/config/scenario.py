@@ -18,6 +18,7 @@ from typing import Any
 from cosim.config.awareness_section import AwarenessSection, resolve_awareness
 from cosim.config.channel_section import ChannelConfig, build_channel_config
 from cosim.config.mobility_section import MobilitySection
+from cosim.config.outputs_section import OutputsSection
 from cosim.config.overrides import apply_overrides
 from cosim.config.radio import RadioSection, TrafficSection
 from cosim.config.schema import build_section, meta, to_table, unknown_key
@@ -49,6 +50,7 @@ SECTIONS: dict[str, type] = {
     "sensing": SensingSection,
     "mobility": MobilitySection,
     "awareness": AwarenessSection,
+    "outputs": OutputsSection,
 }
 KNOWN_TABLES = (*SECTIONS, "channel")
 
@@ -64,6 +66,7 @@ class Scenario:
     sensing: SensingSection
     mobility: MobilitySection
     awareness: AwarenessSection
+    outputs: OutputsSection
     channel: ChannelConfig
 
     @property

@@ -38,13 +38,14 @@ from cosim.engine.hooks import (
     SampleSubscriber,
     TickSubscriber,
 )
-from cosim.engine.records import Sample, SampleRecorder
+from cosim.engine.records import RecordSinks, Sample, SampleRecorder
 from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import build_world
-from cosim.net.frames import Frame, FrameLog, FrameSubscriber, StationCounters
+from cosim.net.frames import Frame, FrameSubscriber, StationCounters
 from cosim.net.ideal import IdealNetwork, IdealStation
 from cosim.net.medium import Medium
 from cosim.net.station import Station
+from cosim.outputs.frame_log import FrameLog
 
 logger = logging.getLogger(__name__)
 
@@ -86,6 +87,8 @@ class Simulation:
         :class:`~cosim.engine.hooks.ObservationFrames`); attached at the end of construction.
     frame_subscribers : sequence of FrameSubscriber
         Told of every frame and its per-receiver outcomes, besides the run's frame log.
+    records : RecordSinks, optional
+        Where the frame and sample logs go (the run's files); default: kept in memory.
     """
 
     def __init__(
@@ -96,6 +99,7 @@ class Simulation:
         *,
         content_policy: ContentPolicy | None = None,
         frame_subscribers: Sequence[FrameSubscriber] = (),
+        records: RecordSinks | None = None,
     ) -> None:
         self.scenario = scenario
         self.streams = Streams(scenario.scenario.seed, role)
@@ -109,7 +113,12 @@ class Simulation:
         path_loss, fading, reception = scenario.channel.models()
         self.path_loss = path_loss
         self.reception = reception
-        self.log = FrameLog(wants_out_of_range=n <= LOG_ALL_RECEIVERS_UP_TO)
+        log_all = n <= LOG_ALL_RECEIVERS_UP_TO
+        self.log = (
+            records.frame_log(log_all)
+            if records is not None
+            else FrameLog(wants_out_of_range=log_all)
+        )
         self.frame_subscribers: tuple[FrameSubscriber, ...] = (self.log, *frame_subscribers)
         self._delivery_subscribers: list[DeliverySubscriber] = []
         self._sample_subscribers: list[SampleSubscriber] = []
@@ -131,7 +140,7 @@ class Simulation:
             VehicleSensor(self.world, i, noise, self.streams.generator(Purpose.SENSOR, name))
             for i, name in enumerate(self.names)
         ]
-        self.samples = SampleRecorder(n)
+        self.samples = records.sample_log() if records is not None else SampleRecorder(n)
         self.frame_bytes = scenario.traffic.frame_bytes
         self.period_s = 1.0 / scenario.traffic.sample_rate_hz
         self._population: ChangingPopulation | None = (

@@ -1,4 +1,9 @@
-"""Write one run's results: resolved scenario, traces, frame log, summary.json and plots."""
+"""Write one run's results: resolved scenario, summary.json, the small tables and the plots.
+
+The logs (frames, transmissions, samples) are streamed into the staging directory while the run
+goes (:mod:`cosim.outputs.run_outputs`); here they are finished, and everything computed from
+the aggregates is written: ``summary.json``, ``distance_bins.csv``, ``cbr.csv`` and the figures.
+"""
 
 from __future__ import annotations
 
@@ -11,15 +16,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
-from channel.protocols import LossCause
+from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
-from cosim.outputs.link_stats import link_summary
+from cosim.outputs.cbr_stats import cbr_table, channel_busy_ratios
+from cosim.outputs.distance_stats import distance_table
 from cosim.outputs.plots import plot_communication
+from cosim.outputs.scale_plots import plot_scale
 from cosim.outputs.tables import write_csv
 
 if TYPE_CHECKING:
     from cosim.engine.completed import CompletedRun
+    from cosim.outputs.run_outputs import RunOutputs
 
 logger = logging.getLogger(__name__)
 
@@ -33,12 +41,17 @@ def drop_none(table: Any) -> Any:
     return table
 
 
-def build_summary(done: CompletedRun) -> dict[str, Any]:
-    """The run's ``summary.json`` content (deterministic: no wall-clock values)."""
+def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -> dict[str, Any]:
+    """The run's ``summary.json`` content (deterministic: no wall-clock values).
+
+    ``aggregates`` are those computed while the run went; without, they are computed from the
+    simulation's in-memory frame log.
+    """
     sim = done.sim
     scenario = sim.scenario
-    samples = sim.samples.columns()
-    per_vehicle = [int((samples["vehicle"] == i).sum()) for i in range(len(sim.names))]
+    if aggregates is None:
+        aggregates = RunAggregates.of_table(sim.log.receptions(), scenario.outputs.distance_bin_m)
+    per_vehicle = sim.samples.counts().tolist()
     summary: dict[str, Any] = {
         "scenario": scenario.name,
         "seed": scenario.scenario.seed,
@@ -57,8 +70,10 @@ def build_summary(done: CompletedRun) -> dict[str, Any]:
             }
             for name, st in zip(sim.names, sim.stations, strict=True)
         ],
-        "links": link_summary(sim.log.receptions(), sim.names),
+        "links": aggregates.links(sim.names),
     }
+    if not aggregates.exact_delays:
+        summary["delay_percentiles"] = {"method": "histogram", "bin_s": aggregates.delay_bin_s}
     if done.bank is not None:
         metrics, _ = done.bank.evaluate()
         summary["detection"] = metrics
@@ -77,22 +92,36 @@ def dumps_json(data: Any) -> str:
 
 
 def write_run(
-    done: CompletedRun, out_dir: Path, summary: Mapping[str, Any], *, plots: bool = True
+    done: CompletedRun,
+    out_dir: Path,
+    summary: Mapping[str, Any],
+    outputs: RunOutputs,
+    *,
+    plots: bool = True,
 ) -> None:
-    """Write every output of a finished run into ``out_dir`` (a staging directory)."""
+    """Finish the streamed logs in ``out_dir`` (a staging directory) and write the rest.
+
+    The per-link figures need the whole frame log in memory: they are drawn for small runs
+    only (``outputs.large_run_vehicles``) and when the log was kept.
+    """
     sim = done.sim
+    outputs.finish()
     atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
-    write_csv(out_dir / "samples.csv", with_names(sim.samples.columns(), sim.names, "vehicle"))
-    receptions = sim.log.receptions()
-    write_csv(out_dir / "frames.csv", with_cause_names(receptions))
-    write_csv(out_dir / "transmissions.csv", sim.log.frames())
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
+    distances = distance_table(outputs.aggregates)
+    write_csv(out_dir / "distance_bins.csv", distances)
+    ratios = channel_busy_ratios(sim)
+    if ratios is not None:
+        write_csv(out_dir / "cbr.csv", cbr_table(ratios, sim.names))
     if plots:
-        plot_communication(
-            receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir
-        )
+        if not outputs.large and outputs.frames_format != "none":
+            plot_communication(
+                sim.log.receptions(), sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir
+            )
+        plot_scale(distances, ratios, out_dir)
     if done.bank is not None:
         write_awareness(done, out_dir, plots=plots)
+    outputs.discard_spill()
     logger.info("wrote results to %s", out_dir)
 
 
@@ -129,24 +158,3 @@ def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) ->
     if plots:
         plot_theta(curves, sim.names, sim.scenario.awareness.threshold, out_dir)
         plot_roc(curves, sim.names, out_dir)
-
-
-def with_cause_names(columns: Mapping[str, Any]) -> dict[str, Any]:
-    """Columns with a readable ``cause_name`` after the numeric ``cause``."""
-    names = {c.value: c.name.lower() for c in LossCause}
-    out: dict[str, Any] = {}
-    for col, values in columns.items():
-        out[col] = values
-        if col == "cause":
-            out["cause_name"] = np.asarray([names[int(v)] for v in values], dtype=object)
-    return out
-
-
-def with_names(columns: Mapping[str, Any], names: tuple[str, ...], key: str) -> dict[str, Any]:
-    """Columns with a ``name`` column after the index column ``key``."""
-    out: dict[str, Any] = {}
-    for col, values in columns.items():
-        out[col] = values
-        if col == key:
-            out["name"] = np.asarray([names[int(i)] for i in values], dtype=object)
-    return out

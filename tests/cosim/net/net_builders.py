@@ -10,9 +10,10 @@ import numpy as np
 import simpy
 
 from channel.registry import build
-from cosim.net.frames import Frame, FrameLog
+from cosim.net.frames import Frame
 from cosim.net.medium import Medium
 from cosim.net.station import Station
+from cosim.outputs.frame_log import FrameLog
 
 
 @dataclass

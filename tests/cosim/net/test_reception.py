@@ -13,9 +13,10 @@ from scipy import stats
 
 from channel.protocols import LossCause
 from channel.registry import build
-from cosim.net.frames import Frame, FrameLog
+from cosim.net.frames import Frame
 from cosim.net.medium import Medium
 from cosim.net.station import Station
+from cosim.outputs.frame_log import FrameLog
 
 FREQ_HZ = 5.9e9
 STEEP: dict[str, object] = {"exponent": 4.0, "reference_distance_m": 100.0}
