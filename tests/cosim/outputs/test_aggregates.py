@@ -1,0 +1,55 @@
+"""Histogram percentiles against NumPy's exact ones; sparse sums against a dictionary."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from cosim.outputs.aggregates import SparseSums, histogram_percentiles
+
+QS = tuple(np.linspace(0.0, 100.0, 41))
+
+
+def hist(values: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+    return np.unique(np.floor(values / width).astype(np.int64), return_counts=True)
+
+
+def test_histogram_percentiles_are_within_half_a_bin() -> None:
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for n, width in ((1, 1e-4), (2, 1e-4), (37, 1e-4), (5000, 1e-4), (5000, 1e-3)):
+        values = rng.lognormal(np.log(1e-3), 0.8, n)
+        bins, counts = hist(values, width)
+        got = histogram_percentiles(bins, counts, QS, width, float(values.max()))
+        err = np.abs(np.asarray(got) - np.percentile(values, QS)) / width
+        assert err.max() <= 0.5 + 1e-9, (n, width, err.max())
+        worst = max(worst, float(err.max()))
+    assert worst > 0.3  # the bound is nearly reached: it is not loose
+
+
+def test_histogram_percentiles_of_values_on_bin_centres_are_exact() -> None:
+    width = 1e-5
+    values = (np.array([3, 3, 4, 9, 9, 9, 12]) + 0.5) * width
+    bins, counts = hist(values, width)
+    got = histogram_percentiles(bins, counts, QS, width, float(values.max()))
+    np.testing.assert_allclose(got, np.percentile(values, QS), rtol=1e-12)
+
+
+def test_sparse_sums_and_maxima_equal_a_dictionary() -> None:
+    rng = np.random.default_rng(3)
+    sums, maxima = SparseSums(), SparseSums(np.float64, np.maximum)
+    want_sum: dict[int, int] = defaultdict(int)
+    want_max: dict[int, float] = {}
+    for _ in range(20):
+        keys = rng.integers(0, 50, rng.integers(0, 300)).astype(np.int64) * 1_000_003
+        values = rng.integers(-5, 10, keys.size)
+        floats = rng.normal(size=keys.size)
+        sums.add(keys, values)
+        maxima.add(keys, floats)
+        for k, v, f in zip(keys.tolist(), values.tolist(), floats.tolist(), strict=True):
+            want_sum[k] += v
+            want_max[k] = max(want_max.get(k, -np.inf), f)
+    assert sums.keys.tolist() == sorted(want_sum)
+    assert sums.values.tolist() == [want_sum[k] for k in sorted(want_sum)]
+    assert maxima.values.tolist() == [want_max[k] for k in sorted(want_max)]

@@ -1,0 +1,67 @@
+"""Peak memory of a run is bounded by its vehicles, not by its frames.
+
+The same scenario (50 parked vehicles beaconing at 10 Hz, outputs and figures on) runs for T and
+3T simulated seconds, each in a fresh interpreter; the peak resident set of the longer run may
+exceed the shorter one's by at most :data:`MARGIN_MB`. Between the two, the frame log grows by
+about 2 × 24 500 reception rows per simulated second; a log held in memory costs ~650 B per row
+(measured on the code before streaming: +96 MB for 4 more simulated seconds), which would put the
+growth near 190 MB here.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[3]
+T_S = 3.0
+MARGIN_MB = 16.0
+
+SCENARIO = """
+[scenario]
+seed = 3
+[radio]
+data_rate_mbps = 6
+[mobility]
+kind = "parked"
+[mobility.parked]
+layout = "line"
+count = 50
+length_m = 980.0
+"""
+
+SCRIPT = """
+import json, resource, sys
+from pathlib import Path
+from cosim.config.scenario import load_scenario
+from cosim.run import run_scenario
+scenario = load_scenario(sys.argv[1], [f"scenario.duration_s={sys.argv[2]}"])
+result = run_scenario(scenario, Path(sys.argv[3]))
+rows = sum(link["frames_sent"] for link in result.summary["links"])
+print(json.dumps({"peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "rows": rows}))
+"""
+
+
+def peak(tmp_path: Path, duration_s: float) -> dict[str, int]:
+    scenario = tmp_path / "fifty.toml"
+    scenario.write_text(SCENARIO, encoding="utf-8")
+    out = tmp_path / f"out-{duration_s:g}"
+    done = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(scenario), str(duration_s), str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return dict(json.loads(done.stdout.strip().splitlines()[-1]))
+
+
+def test_peak_memory_does_not_grow_with_frames(tmp_path: Path) -> None:
+    short = peak(tmp_path, T_S)
+    long = peak(tmp_path, 3 * T_S)
+    assert long["rows"] > 2.5 * short["rows"] > 100_000
+    growth_mb = (long["peak_kb"] - short["peak_kb"]) / 1024
+    assert growth_mb < MARGIN_MB, f"peak RSS grew {growth_mb:.1f} MB for {long['rows']} rows"
+    assert (tmp_path / "out-9" / "frames.parquet").is_file()
