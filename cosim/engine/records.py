@@ -133,7 +133,8 @@ class SampleRecorder:
         return self._counts + pending
 
     def _spill_path(self, vehicle: int) -> Path:
-        assert self._spill_dir is not None
+        if self._spill_dir is None:
+            raise RuntimeError("the sample log has no spill files (in memory, or discarded)")
         return self._spill_dir / f"{vehicle}.bin"
 
     def _spill(self) -> None:
@@ -141,8 +142,7 @@ class SampleRecorder:
             return
         if self._finished:
             raise RuntimeError("the sample log is finished")
-        assert self._spill_dir is not None
-        self._spill_dir.mkdir(parents=True, exist_ok=True)
+        self._spill_path(0).parent.mkdir(parents=True, exist_ok=True)
         records = np.array(self._rows, dtype=_ROW)
         self._rows = []
         vehicle = records["vehicle"]
@@ -206,7 +206,7 @@ class SampleRecorder:
 
     def _streamed_columns(self) -> dict[str, NDArray[Any]]:
         if self._spill_dir is None:
-            from cosim.outputs.table_io import read_table
+            from cosim.outputs.table_read import read_table
 
             if self._writer is None or self._writer.path is None:
                 raise RuntimeError("this log was not kept (outputs.samples = 'none')")

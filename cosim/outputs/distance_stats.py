@@ -31,7 +31,10 @@ def wilson_interval(
         denom = 1.0 + z * z / n
         centre = (p + z * z / (2.0 * n)) / denom
         half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denom
-    return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+        # the interval holds p exactly; rounding at p = 0 or 1 must not push it out
+        lo = np.clip(np.minimum(centre - half, p), 0.0, 1.0)
+        hi = np.clip(np.maximum(centre + half, p), 0.0, 1.0)
+    return lo, hi
 
 
 def distance_table(aggregates: RunAggregates) -> dict[str, NDArray[Any]]:

@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
+
+from numpy.typing import NDArray
 
 from agents.worlds.base import World
 from cosim.config.scenario import Scenario
@@ -26,6 +29,7 @@ from cosim.engine.records import SAMPLE_FILE_COLUMNS, SampleRecorder
 from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.frame_log import FRAME_FILE_COLUMNS, RECEPTION_FILE_COLUMNS, FrameLog
 from cosim.outputs.table_io import TableWriter, TeeWriter, open_writer
+from cosim.outputs.table_read import find_table, read_table
 
 SPILL_DIR = ".spill"
 """Inside the staging directory: the per-vehicle sample files and the exact binary copies of CSV
@@ -104,3 +108,27 @@ class RunOutputs:
         if self._samples is not None:
             self._samples.discard()
         shutil.rmtree(self.directory / SPILL_DIR, ignore_errors=True)
+
+
+LOG_COLUMNS = {
+    "frames": RECEPTION_FILE_COLUMNS,
+    "transmissions": FRAME_FILE_COLUMNS,
+    "samples": SAMPLE_FILE_COLUMNS,
+}
+"""The logs of a run directory and their file columns."""
+
+
+def read_run_log(run_dir: Path, log: str) -> dict[str, NDArray[Any]]:
+    """The log ``frames``, ``transmissions`` or ``samples`` of a finished run, CSV or Parquet.
+
+    Raises
+    ------
+    FileNotFoundError
+        The run has no such log (``outputs.* = "none"``, or not a run directory).
+    """
+    if log not in LOG_COLUMNS:
+        raise ValueError(f"unknown log {log!r}: expected one of {', '.join(LOG_COLUMNS)}")
+    path = find_table(run_dir, log)
+    if path is None:
+        raise FileNotFoundError(f"{run_dir} has no {log}.csv or {log}.parquet")
+    return read_table(path, LOG_COLUMNS[log])

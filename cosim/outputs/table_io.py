@@ -1,4 +1,4 @@
-"""Column tables on disk, CSV or Parquet: streaming writers and the one reader every part uses.
+"""Column tables on disk, CSV or Parquet: the streaming writers.
 
 A *table* is a mapping of column name to a 1-D array, all of one length. Writers take it a
 block of rows at a time and never keep earlier blocks: a CSV writer appends the text of each
@@ -9,26 +9,23 @@ complete (and lives inside the run's staging directory, published whole).
 CSV text is that of :func:`cosim.outputs.tables.format_column` (integers as such, floats with 10
 significant digits, NaN as an empty field), so streamed files equal those written in one piece.
 
-:func:`read_table` reads either format (chosen by the file's suffix) into NumPy columns;
-:func:`find_table` finds ``<stem>.csv`` or ``<stem>.parquet`` in a run directory.
+:mod:`cosim.outputs.table_read` reads either format back.
 """
 
 from __future__ import annotations
 
-import csv
 import os
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, TextIO
 
 import numpy as np
 from numpy.typing import DTypeLike, NDArray
 
+from cosim.outputs.table_read import read_table
 from cosim.outputs.tables import format_column
 
 Table = Mapping[str, NDArray[Any]]
-FORMATS = ("csv", "parquet")
-SUFFIXES = {"csv": ".csv", "parquet": ".parquet"}
 CSV_BLOCK_ROWS = 4096
 """Rows formatted at once by the CSV writer (bounds the text held in memory)."""
 
@@ -60,9 +57,10 @@ class CsvWriter:
 
     def __init__(self, path: Path, names: Sequence[str]) -> None:
         self.path: Path | None = path
+        self._final = path
         self.names = tuple(names)
         self._part = path.with_name(path.name + ".part")
-        self._handle = self._part.open("w", encoding="utf-8", newline="")
+        self._handle: TextIO | None = self._part.open("w", encoding="utf-8", newline="")
         self._handle.write(",".join(self.names) + "\n")
 
     def write(self, block: Table) -> None:
@@ -81,8 +79,7 @@ class CsvWriter:
             return
         self._handle.close()
         self._handle = None
-        assert self.path is not None
-        os.replace(self._part, self.path)
+        os.replace(self._part, self._final)
 
 
 class ParquetWriter:
@@ -101,6 +98,7 @@ class ParquetWriter:
         import pyarrow as pa
 
         self.path: Path | None = path
+        self._final = path
         self._pa = pa
         self.names = tuple(dtypes)
         self.schema = pa.schema([(name, _arrow_type(pa, dt)) for name, dt in dtypes.items()])
@@ -134,8 +132,7 @@ class ParquetWriter:
         if self._writer is None:
             self._writer = self._open()
         self._writer.close()
-        assert self.path is not None
-        os.replace(self._part, self.path)
+        os.replace(self._part, self._final)
         self._closed = True
 
 
@@ -193,7 +190,8 @@ class RawWriter:
     def read(self, names: Sequence[str]) -> dict[str, NDArray[Any]]:
         """Columns ``names`` of every row written (a copy in memory)."""
         self.close()
-        assert self.path is not None
+        if self.path is None:
+            raise RuntimeError("the exact copy was discarded")
         if self.path.stat().st_size == 0:
             return {n: np.empty(0, dtype=self.dtype[n]) for n in names}
         records = np.memmap(self.path, dtype=self.dtype, mode="r")
@@ -295,137 +293,3 @@ def read_back(writer: TableWriter, dtypes: Mapping[str, DTypeLike]) -> dict[str,
         raise RuntimeError("this log was not kept (its format is 'none')")
     table = read_table(writer.path, dtypes)
     return {name: table[name] for name in dtypes}
-
-
-def find_table(directory: Path, stem: str) -> Path | None:
-    """``directory/<stem>.csv`` or ``.parquet``, whichever exists (None if neither)."""
-    for suffix in SUFFIXES.values():
-        path = directory / f"{stem}{suffix}"
-        if path.is_file():
-            return path
-    return None
-
-
-def read_table(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None = None
-) -> dict[str, NDArray[Any]]:
-    """Every row of a CSV or Parquet table as NumPy columns.
-
-    Parameters
-    ----------
-    path : Path
-        A ``.csv`` or ``.parquet`` file.
-    dtypes : mapping of str to dtype, optional
-        Types of known columns. Without, CSV columns are integers if every field is one, else
-        floats (empty = NaN) if every field is one, else strings; Parquet keeps its types.
-    """
-    blocks = list(iter_table(path, dtypes))
-    if not blocks:
-        return {}
-    if len(blocks) == 1:
-        return blocks[0]
-    return {name: np.concatenate([b[name] for b in blocks]) for name in blocks[0]}
-
-
-def iter_table(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None = None, block_rows: int = 65536
-) -> Iterator[dict[str, NDArray[Any]]]:
-    """The rows of a CSV or Parquet table, a block of at most ``block_rows`` at a time."""
-    if path.suffix == ".parquet":
-        yield from _iter_parquet(path, dtypes, block_rows)
-    elif path.suffix == ".csv":
-        yield from _iter_csv(path, dtypes, block_rows)
-    else:
-        raise ValueError(f"{path}: expected a .csv or .parquet table")
-
-
-def _iter_parquet(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None, block_rows: int
-) -> Iterator[dict[str, NDArray[Any]]]:
-    import pyarrow.parquet as pq
-
-    handle = pq.ParquetFile(path)
-    names = handle.schema_arrow.names
-    empty = True
-    for batch in handle.iter_batches(batch_size=block_rows):
-        empty = False
-        out: dict[str, NDArray[Any]] = {}
-        for name, column in zip(names, batch.columns, strict=True):
-            values = column.to_numpy(zero_copy_only=False)
-            if hasattr(values, "dtype") and values.dtype.kind == "O":
-                values = np.asarray(column.to_pylist(), dtype=object)
-            out[name] = _cast(values, dtypes, name)
-        yield out
-    if empty:
-        yield {
-            name: np.empty(0, dtype=_empty_dtype(dtypes, name, field.type))
-            for name, field in zip(names, handle.schema_arrow, strict=True)
-        }
-
-
-def _empty_dtype(dtypes: Mapping[str, DTypeLike] | None, name: str, arrow_type: Any) -> Any:
-    if dtypes is not None and name in dtypes:
-        return dtypes[name]
-    try:
-        return arrow_type.to_pandas_dtype()
-    except (NotImplementedError, TypeError):
-        return object
-
-
-def _iter_csv(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None, block_rows: int
-) -> Iterator[dict[str, NDArray[Any]]]:
-    with path.open(encoding="utf-8", newline="") as handle:
-        reader = csv.reader(handle)
-        try:
-            names = next(reader)
-        except StopIteration:
-            return
-        rows: list[list[str]] = []
-        yielded = False
-        for row in reader:
-            rows.append(row)
-            if len(rows) >= block_rows:
-                yield _csv_block(names, rows, dtypes)
-                yielded = True
-                rows = []
-        if rows or not yielded:
-            yield _csv_block(names, rows, dtypes)
-
-
-def _csv_block(
-    names: Sequence[str], rows: list[list[str]], dtypes: Mapping[str, DTypeLike] | None
-) -> dict[str, NDArray[Any]]:
-    columns = list(zip(*rows, strict=True)) if rows else [() for _ in names]
-    return {
-        name: parse_column(list(values), None if dtypes is None else dtypes.get(name))
-        for name, values in zip(names, columns, strict=True)
-    }
-
-
-def parse_column(texts: list[str], dtype: DTypeLike | None = None) -> NDArray[Any]:
-    """Values of one CSV column: as ``dtype`` if given, else the narrowest of int, float, str."""
-    if dtype is not None:
-        dt = np.dtype(dtype)
-        if dt.kind == "f":
-            return np.array([float(t) if t else np.nan for t in texts], dtype=dt)
-        if dt.kind == "b":
-            return np.array([t not in ("0", "False", "") for t in texts], dtype=dt)
-        if dt.kind in "iu":
-            return np.array([int(t) for t in texts], dtype=dt)
-        return np.array(texts, dtype=object)
-    try:
-        return np.array([int(t) for t in texts], dtype=np.int64)
-    except ValueError:
-        pass
-    try:
-        return np.array([float(t) if t else np.nan for t in texts], dtype=np.float64)
-    except ValueError:
-        return np.array(texts, dtype=object)
-
-
-def _cast(values: Any, dtypes: Mapping[str, DTypeLike] | None, name: str) -> NDArray[Any]:
-    array = np.asarray(values)
-    if dtypes is None or name not in dtypes:
-        return array
-    return array.astype(dtypes[name], copy=False)

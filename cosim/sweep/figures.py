@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from cosim.outputs.plots import save_figure
+from cosim.outputs.table_read import find_table
 from cosim.sweep.aggregate import ConfigStats
 from cosim.sweep.expand import PlannedRun, SweepPlan
 from cosim.sweep.roc import FPR_GRID, read_roc, vertical_average
@@ -38,7 +39,9 @@ def plot_roc_curves(
                 c
                 for run in runs_of(plan, s.config.label)
                 if (
-                    c := read_roc(runs_dir / run.dir_name / "roc.csv", spec.observer, spec.observed)
+                    c := read_roc(
+                        find_table(runs_dir / run.dir_name, "roc"), spec.observer, spec.observed
+                    )
                 )
             ]
             if not curves:

@@ -8,11 +8,12 @@ classifier at that FPR can reach the highest TPR of the segment.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
+
+from cosim.outputs.table_read import read_table
 
 FPR_GRID = np.linspace(0.0, 1.0, 201)
 
@@ -49,22 +50,29 @@ def tpr_at(
     return np.asarray(out, dtype=float)
 
 
+ROC_COLUMNS = {
+    "observer": object,
+    "observed": object,
+    "threshold": np.float64,
+    "fpr": np.float64,
+    "tpr": np.float64,
+}
+
+
 def read_roc(
-    path: Path, observer: str, observed: str
+    path: Path | None, observer: str, observed: str
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    """The ``(fpr, tpr)`` points of one pair from a run's ``roc.csv`` (None if absent)."""
-    if not path.is_file():
+    """The ``(fpr, tpr)`` points of one pair from a run's ROC table, CSV or Parquet (None if
+    absent)."""
+    if path is None or not path.is_file():
         return None
-    fpr: list[float] = []
-    tpr: list[float] = []
-    with path.open(encoding="utf-8", newline="") as handle:
-        for row in csv.DictReader(handle):
-            if row["observer"] == observer and row["observed"] == observed:
-                fpr.append(float(row["fpr"]))
-                tpr.append(float(row["tpr"]))
-    if not fpr:
+    table = read_table(path, ROC_COLUMNS)
+    if not table or table["fpr"].size == 0:
         return None
-    return np.asarray(fpr), np.asarray(tpr)
+    rows = (table["observer"] == observer) & (table["observed"] == observed)
+    if not rows.any():
+        return None
+    return table["fpr"][rows].astype(float), table["tpr"][rows].astype(float)
 
 
 def vertical_average(

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections import defaultdict
 
 import numpy as np
+import pytest
 
 from cosim.outputs.aggregates import SparseSums, histogram_percentiles
 
@@ -53,3 +54,19 @@ def test_sparse_sums_and_maxima_equal_a_dictionary() -> None:
     assert sums.keys.tolist() == sorted(want_sum)
     assert sums.values.tolist() == [want_sum[k] for k in sorted(want_sum)]
     assert maxima.values.tolist() == [want_max[k] for k in sorted(want_max)]
+
+
+def test_wilson_interval_equals_scipy_and_holds_the_estimate() -> None:
+    from scipy.stats import binomtest
+
+    from cosim.outputs.distance_stats import wilson_interval
+
+    trials = np.array([1, 7, 40, 40, 40, 1000, 2400, 5880, 3])
+    successes = np.array([0, 7, 0, 13, 40, 999, 1546, 5818, 1])
+    lo, hi = wilson_interval(successes, trials)
+    for k, n, a, b in zip(successes, trials, lo, hi, strict=True):
+        ref = binomtest(int(k), int(n)).proportion_ci(0.95, method="wilson")
+        assert a == pytest.approx(ref.low, abs=1e-12) and b == pytest.approx(ref.high, abs=1e-12)
+        assert 0.0 <= a <= k / n <= b <= 1.0
+    lo, hi = wilson_interval(np.array([0]), np.array([0]))
+    assert np.isnan(lo[0]) and np.isnan(hi[0])

@@ -17,12 +17,11 @@ import cosim.outputs.aggregates as aggregates
 import cosim.outputs.frame_log as frame_log
 from channel.protocols import LossCause
 from cosim.config.scenario import Scenario, load_scenario
-from cosim.engine.records import SAMPLE_FILE_COLUMNS
-from cosim.net.frames import FRAME_COLUMNS
 from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.frame_log import RECEPTION_FILE_COLUMNS, with_cause_names
 from cosim.outputs.link_stats import link_summary
-from cosim.outputs.table_io import find_table, read_table
+from cosim.outputs.run_outputs import LOG_COLUMNS, read_run_log
+from cosim.outputs.table_read import read_table
 from cosim.outputs.tables import table_to_csv
 from cosim.run import run_scenario, simulate
 
@@ -57,13 +56,7 @@ def line(tmp_path: Path, *overrides: str) -> Scenario:
 
 
 def logs(out: Path) -> dict[str, dict[str, np.ndarray]]:
-    schemas = {
-        "frames": RECEPTION_FILE_COLUMNS,
-        "transmissions": FRAME_COLUMNS,
-        "samples": SAMPLE_FILE_COLUMNS,
-    }
-    found = {stem: find_table(out, stem) for stem in schemas}
-    return {stem: read_table(p, schemas[stem]) for stem, p in found.items() if p is not None}
+    return {stem: read_run_log(out, stem) for stem in LOG_COLUMNS}
 
 
 def test_streamed_csv_is_the_whole_log_written_at_once(tmp_path: Path) -> None:
@@ -89,9 +82,8 @@ def test_streamed_csv_is_the_whole_log_written_at_once(tmp_path: Path) -> None:
 def test_parquet_and_csv_hold_the_same_rows(tmp_path: Path) -> None:
     csv_dir, parquet_dir = tmp_path / "csv", tmp_path / "parquet"
     run_scenario(line(tmp_path), csv_dir, plots=False)
-    run_scenario(
-        line(tmp_path, "outputs.frames=parquet", "outputs.samples=parquet"), parquet_dir, plots=False
-    )
+    parquet = line(tmp_path, "outputs.frames=parquet", "outputs.samples=parquet")
+    run_scenario(parquet, parquet_dir, plots=False)
     assert {p.suffix for p in parquet_dir.iterdir() if p.stem in ("frames", "samples")} == {
         ".parquet"
     }
@@ -164,7 +156,8 @@ def test_distance_bins_equal_a_count_over_the_whole_log(tmp_path: Path) -> None:
     table = read_table(tmp_path / "out" / "distance_bins.csv")
     rx = simulate(scenario).sim.log.receptions()
     expected: dict[int, dict[str, int]] = {}
-    for d, cause, t in zip(rx["distance_m"].tolist(), rx["cause"].tolist(), rx["rx_time_s"].tolist()):
+    columns = (rx["distance_m"].tolist(), rx["cause"].tolist(), rx["rx_time_s"].tolist())
+    for d, cause, t in zip(*columns, strict=True):
         row = expected.setdefault(int(d // width), {"rows": 0, "received": 0})
         row["rows"] += 1
         row["received"] += t == t  # not NaN

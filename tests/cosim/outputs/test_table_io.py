@@ -7,15 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.outputs.table_io import (
-    CsvWriter,
-    ParquetWriter,
-    RawWriter,
-    find_table,
-    iter_table,
-    open_writer,
-    read_table,
-)
+from cosim.outputs.table_io import CsvWriter, ParquetWriter, RawWriter, open_writer
+from cosim.outputs.table_read import find_table, iter_table, read_table
 from cosim.outputs.tables import table_to_csv
 
 DTYPES = {"i": np.int64, "small": np.int8, "x": np.float64, "flag": np.bool_, "name": object}
@@ -98,7 +91,8 @@ def test_raw_copy_is_exact_and_discardable(tmp_path: Path) -> None:
     raw.write({k: v[400:] for k, v in table.items()})
     got = raw.read(["i", "x", "flag"])
     np.testing.assert_array_equal(got["x"], table["x"])
-    assert got["i"].tolist() == table["i"].tolist() and got["flag"].tolist() == table["flag"].tolist()
+    assert got["i"].tolist() == table["i"].tolist()
+    assert got["flag"].tolist() == table["flag"].tolist()
     raw.discard()
     assert not (tmp_path / "spill" / "t.raw").exists()
 
