@@ -10,7 +10,9 @@ reduced at once (a few NumPy calls) into
 Counters are exact. Delays are kept in one of two ways:
 
 - ``exact`` (small runs): every delay, so that mean and percentiles are those of NumPy over the
-  link's delays (``summary.json`` is then that of a computation over the whole log);
+  link's delays (``summary.json`` is then that of a computation over the whole log); past
+  :data:`EXACT_DELAYS_MAX` delays (a long run) they are moved into the histograms, so memory stays
+  bounded;
 - ``histogram`` (large runs): a fixed-bin histogram of width ``delay_bin_s`` per link, with the
   exact mean (running sum) and maximum. A percentile is NumPy's ``linear`` one computed with
   each order statistic replaced by its bin's centre (clamped to the maximum), so it is within
@@ -43,6 +45,8 @@ LINK_BASE = 1 << 16
 BIN_BITS = 31
 """(link, delay bin) key = link << BIN_BITS | bin."""
 LOSS_CAUSES = tuple(c for c in LossCause if c is not LossCause.NONE)
+EXACT_DELAYS_MAX = 4_000_000
+"""Most delays kept for exact percentiles (64 MB); beyond, the histograms take over."""
 
 
 class SparseSums:
@@ -110,6 +114,7 @@ class RunAggregates:
         self._hist = SparseSums()
         self._delay_sum = SparseSums(np.float64)
         self._delay_max = SparseSums(np.float64, np.maximum)
+        self._kept = 0
 
     def on_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
         """Frames alone are not aggregated here (station counters have them)."""
@@ -170,7 +175,21 @@ class RunAggregates:
         got = link[received]
         if self.exact_delays:
             self._delays.append((got, delay))
+            self._kept += delay.shape[0]
+            if self._kept > EXACT_DELAYS_MAX:
+                self._to_histograms()
             return
+        self._add_to_histograms(got, delay)
+
+    def _to_histograms(self) -> None:
+        """Move the delays kept so far into the histograms and keep histograms from now on."""
+        self.exact_delays = False
+        for got, delay in self._delays:
+            self._add_to_histograms(got, delay)
+        self._delays = []
+        self._kept = 0
+
+    def _add_to_histograms(self, got: NDArray[np.int64], delay: NDArray[np.float64]) -> None:
         bins = np.floor(delay / self.delay_bin_s).astype(np.int64)
         k, c = np.unique((got << BIN_BITS) | bins, return_counts=True)
         self._hist.add(k, c)

@@ -123,12 +123,18 @@ def test_exact_aggregates_equal_those_of_the_whole_log(tmp_path: Path) -> None:
     assert "delay_percentiles" not in summary
 
 
-def test_histogram_delays_are_within_one_bin_and_counters_exact(tmp_path: Path) -> None:
+@pytest.mark.parametrize("why", ["large run", "long small run"])
+def test_histogram_delays_are_within_one_bin_and_counters_exact(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, why: str
+) -> None:
     bin_s = 2e-5
-    scenario = line(tmp_path, "outputs.large_run_vehicles=3", f"outputs.delay_bin_s={bin_s}")
-    run_scenario(scenario, tmp_path / "out", plots=False)
+    settings = [f"outputs.delay_bin_s={bin_s}", "outputs.frames=parquet"]
+    if why == "large run":
+        settings.append("outputs.large_run_vehicles=3")
+    else:  # exact delays until there are too many, histograms after
+        monkeypatch.setattr(aggregates, "EXACT_DELAYS_MAX", 300)
+    run_scenario(line(tmp_path, *settings), tmp_path / "out", plots=False)
     out = tmp_path / "out"
-    assert (out / "frames.parquet").is_file()  # a large run: Parquet by default
     summary = json.loads((out / "summary.json").read_text())
     assert summary["delay_percentiles"] == {"method": "histogram", "bin_s": bin_s}
     rx = read_table(out / "frames.parquet", RECEPTION_FILE_COLUMNS)
