@@ -2,10 +2,10 @@
 
 The same scenario (50 parked vehicles beaconing at 10 Hz, outputs and figures on) runs for T and
 3T simulated seconds, each in a fresh interpreter; the peak resident set of the longer run may
-exceed the shorter one's by at most :data:`MARGIN_MB`. Between the two, the frame log grows by
-about 2 × 24 500 reception rows per simulated second; a log held in memory costs ~650 B per row
-(measured on the code before streaming: +96 MB for 4 more simulated seconds), which would put the
-growth near 190 MB here.
+exceed the shorter one's by at most :data:`MARGIN_MB`. The frame log has 24 500 reception rows
+per simulated second (50 × 10 Hz × 49 receivers): 73 500 for T = 3 s, 220 500 for 3T. The code
+before streaming held them in memory and wrote the CSV text at once, ~1 kB of peak memory per
+row (measured: +96 MB from 2 s to 6 s of this scenario), which would put the growth near 140 MB.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def peak(tmp_path: Path, duration_s: float) -> dict[str, int]:
 def test_peak_memory_does_not_grow_with_frames(tmp_path: Path) -> None:
     short = peak(tmp_path, T_S)
     long = peak(tmp_path, 3 * T_S)
-    assert long["rows"] > 2.5 * short["rows"] > 100_000
+    assert 70_000 < short["rows"] <= 73_500 and long["rows"] > 2.9 * short["rows"]
     growth_mb = (long["peak_kb"] - short["peak_kb"]) / 1024
     assert growth_mb < MARGIN_MB, f"peak RSS grew {growth_mb:.1f} MB for {long['rows']} rows"
     assert (tmp_path / "out-9" / "frames.parquet").is_file()
