@@ -110,6 +110,7 @@ class RunAggregates:
         self._pending_rows = 0
         self._links = SparseSums()
         self._distance = np.zeros((0, SLOTS), dtype=np.int64)
+        self._distance_sum_m = np.zeros(0)
         self._delays: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []
         self._hist = SparseSums()
         self._delay_sum = SparseSums(np.float64)
@@ -161,12 +162,19 @@ class RunAggregates:
         keys = np.concatenate([link * SLOTS + cause, link[received] * SLOTS + RECEIVED])
         k, c = np.unique(keys, return_counts=True)
         self._links.add(k, c)
-        dist_bin = np.floor(np.asarray(columns["distance_m"]) / self.distance_bin_m)
-        dist_bin = dist_bin.astype(np.int64)
+        distance = np.asarray(columns["distance_m"], dtype=np.float64)
+        dist_bin = np.floor(distance / self.distance_bin_m).astype(np.int64)
         if dist_bin.size and dist_bin.max() >= self._distance.shape[0]:
-            grown = np.zeros((int(dist_bin.max()) + 1, SLOTS), dtype=np.int64)
+            bins = int(dist_bin.max()) + 1
+            grown = np.zeros((bins, SLOTS), dtype=np.int64)
             grown[: self._distance.shape[0]] = self._distance
             self._distance = grown
+            self._distance_sum_m = np.pad(
+                self._distance_sum_m, (0, bins - self._distance_sum_m.size)
+            )
+        self._distance_sum_m += np.bincount(
+            dist_bin, weights=distance, minlength=self._distance_sum_m.size
+        )
         flat = self._distance.reshape(-1)
         flat += np.bincount(dist_bin * SLOTS + cause, minlength=flat.size)
         flat += np.bincount(dist_bin[received] * SLOTS + RECEIVED, minlength=flat.size)
@@ -295,16 +303,21 @@ class RunAggregates:
         Returns
         -------
         dict of str to ndarray, each shape (bins,)
-            ``distance_lo_m``, ``distance_hi_m``, ``rows``, ``received`` and ``lost_<cause>``
-            for every :class:`LossCause` but NONE.
+            ``distance_lo_m``, ``distance_hi_m``, ``distance_mean_m`` (of the bin's rows; NaN
+            for none), ``rows``, ``received`` and ``lost_<cause>`` for every
+            :class:`LossCause` but NONE.
         """
         self.finish()
         counts = self._distance
         edges = np.arange(counts.shape[0] + 1) * self.distance_bin_m
+        rows = counts[:, :RECEIVED].sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_m = self._distance_sum_m / rows
         table: dict[str, NDArray[Any]] = {
             "distance_lo_m": edges[:-1],
             "distance_hi_m": edges[1:],
-            "rows": counts[:, :RECEIVED].sum(axis=1),
+            "distance_mean_m": mean_m,
+            "rows": rows,
             "received": counts[:, RECEIVED].copy(),
         }
         for c in LOSS_CAUSES:

@@ -47,8 +47,8 @@ def distance_table(aggregates: RunAggregates) -> dict[str, NDArray[Any]]:
     Returns
     -------
     dict of str to ndarray, each shape (bins with rows,)
-        ``distance_lo_m``, ``distance_hi_m``, ``rows``, ``received``, ``pdr``, ``pdr_lo``,
-        ``pdr_hi``, then ``lost_<cause>`` per loss cause.
+        ``distance_lo_m``, ``distance_hi_m``, ``distance_mean_m``, ``rows``, ``received``,
+        ``pdr``, ``pdr_lo``, ``pdr_hi``, then ``lost_<cause>`` per loss cause.
     """
     table = aggregates.distance_table()
     keep = table["rows"] > 0

@@ -1,6 +1,7 @@
 """Figures computed from the run's aggregates, so their cost does not grow with frames.
 
-- ``pdr_distance.png``: packet delivery ratio per distance bin with its 95 % Wilson interval;
+- ``pdr_distance.png``: packet delivery ratio per distance bin, at the mean distance of the bin's
+  rows, with its 95 % Wilson interval;
 - ``loss_causes.png``: per distance bin, the share of (frame, receiver) rows received and lost
   to each cause, stacked to 1;
 - ``cbr.png`` (when the medium tracks CBR): the distribution (ECDF) of the channel busy ratio
@@ -63,9 +64,16 @@ def centres_and_width(distances: Mapping[str, NDArray[Any]]) -> tuple[NDArray[np
     return 0.5 * (lo + hi), width
 
 
+def mean_distances(distances: Mapping[str, NDArray[Any]]) -> NDArray[np.float64]:
+    """Mean distance of each bin's rows (m): where its PDR is measured."""
+    return np.asarray(distances["distance_mean_m"], dtype=float)
+
+
 def plot_pdr_distance(distances: Mapping[str, NDArray[Any]], path: Path) -> Path:
-    """PDR per distance bin: markers, a line, and the interval as band and error bars."""
-    x, width = centres_and_width(distances)
+    """PDR per distance bin at the bin's mean distance: markers, a line, and the interval as
+    band and error bars."""
+    _, width = centres_and_width(distances)
+    x = mean_distances(distances)
     pdr = np.asarray(distances["pdr"], dtype=float)
     lo = np.asarray(distances["pdr_lo"], dtype=float)
     hi = np.asarray(distances["pdr_hi"], dtype=float)

@@ -164,8 +164,9 @@ def test_distance_bins_equal_a_count_over_the_whole_log(tmp_path: Path) -> None:
     expected: dict[int, dict[str, int]] = {}
     columns = (rx["distance_m"].tolist(), rx["cause"].tolist(), rx["rx_time_s"].tolist())
     for d, cause, t in zip(*columns, strict=True):
-        row = expected.setdefault(int(d // width), {"rows": 0, "received": 0})
+        row = expected.setdefault(int(d // width), {"rows": 0, "received": 0, "sum_m": 0})
         row["rows"] += 1
+        row["sum_m"] += d
         row["received"] += t == t  # not NaN
         name = f"lost_{LossCause(cause).name.lower()}"
         if cause != LossCause.NONE:
@@ -174,6 +175,8 @@ def test_distance_bins_equal_a_count_over_the_whole_log(tmp_path: Path) -> None:
     assert table["distance_lo_m"].tolist() == [b * width for b in bins]
     assert table["rows"].tolist() == [expected[b]["rows"] for b in bins]
     assert table["received"].tolist() == [expected[b]["received"] for b in bins]
+    mean_m = [expected[b]["sum_m"] / expected[b]["rows"] for b in bins]
+    np.testing.assert_allclose(table["distance_mean_m"], mean_m, rtol=1e-9)
     for c in LossCause:
         if c is LossCause.NONE:
             continue
@@ -194,4 +197,7 @@ def test_aggregates_of_a_table_in_one_piece_or_many_blocks_agree(tmp_path: Path)
         streamed.add_block({k: v[start : start + 50] for k, v in rx.items()})
     assert whole.links(sim.names) == streamed.links(sim.names)
     for key, values in whole.distance_table().items():
-        assert values.tolist() == streamed.distance_table()[key].tolist()
+        if key == "distance_mean_m":  # a float sum, in another order
+            np.testing.assert_allclose(values, streamed.distance_table()[key], rtol=1e-12)
+        else:
+            assert values.tolist() == streamed.distance_table()[key].tolist()
