@@ -201,3 +201,12 @@ def test_aggregates_of_a_table_in_one_piece_or_many_blocks_agree(tmp_path: Path)
             np.testing.assert_allclose(values, streamed.distance_table()[key], rtol=1e-12)
         else:
             assert values.tolist() == streamed.distance_table()[key].tolist()
+
+
+def test_parquet_logs_are_byte_identical_for_one_seed(tmp_path: Path) -> None:
+    scenario = line(tmp_path, "outputs.frames=parquet", "outputs.samples=parquet")
+    for name in ("a", "b"):
+        run_scenario(scenario, tmp_path / name, plots=False)
+    for stem in ("frames", "transmissions", "samples"):
+        a = (tmp_path / "a" / f"{stem}.parquet").read_bytes()
+        assert a == (tmp_path / "b" / f"{stem}.parquet").read_bytes()
