@@ -68,3 +68,24 @@ def test_cbr_table_equals_per_station_numpy_statistics() -> None:
 def test_cbr_hook_reads_only_a_tracking_medium() -> None:
     done = simulate(load_scenario(PAIR, ["scenario.duration_s=1", "radio.ideal=true"]))
     assert channel_busy_ratios(done.sim) is None  # the ideal link measures no CBR
+
+
+def test_cbr_of_a_tracking_medium_reaches_cbr_csv(tmp_path: Path) -> None:
+    """With the medium's CBR tracker (``sim.medium.cbr``), ``cbr.csv`` has its per-station means,
+    and every station is busy at least while it sends: CBR ≥ rate × its own airtime."""
+    from cosim.net.phy import airtime_s
+    from cosim.outputs.table_read import read_table
+    from cosim.run import run_scenario
+
+    scenario = load_scenario(PAIR, ["scenario.duration_s=3"])
+    sim = simulate(scenario).sim
+    ratios = channel_busy_ratios(sim)
+    if ratios is None:
+        pytest.skip("this medium does not track CBR yet (cosim.net.cbr)")
+    run_scenario(scenario, tmp_path / "out", plots=True)
+    table = read_table(tmp_path / "out" / "cbr.csv")
+    np.testing.assert_allclose(table["mean"], ratios.mean(axis=1), rtol=1e-9)
+    frame_s = airtime_s(scenario.traffic.frame_bytes, scenario.radio.data_rate_mbps)
+    own = scenario.traffic.sample_rate_hz * frame_s
+    assert np.all(table["mean"] >= own * 0.95)
+    assert (tmp_path / "out" / "cbr.png").is_file()
