@@ -41,7 +41,7 @@ _FRAME_ROW_GETTER = operator.attrgetter(*(c for c in FRAME_COLUMNS if c != "caus
 def cause_names(cause: NDArray[Any]) -> NDArray[np.object_]:
     """Lower-case :class:`LossCause` names of ``cause`` values (shape kept)."""
     table = np.empty(max(c.value for c in LossCause) + 1, dtype=object)
-    for c in reversed(LossCause):  # the canonical member wins over aliases of the same value
+    for c in LossCause:  # canonical members only (aliases are not iterated)
         table[c.value] = c.name.lower()
     return table[np.asarray(cause, dtype=np.intp)]
 
@@ -68,9 +68,9 @@ def file_dtypes(dtypes: Mapping[str, DTypeLike]) -> dict[str, DTypeLike]:
 
 RECEPTION_FILE_COLUMNS = file_dtypes(RECEPTION_COLUMNS)
 """Columns of ``frames.csv`` / ``frames.parquet``."""
-FRAME_FILE_COLUMNS = file_dtypes(FRAME_COLUMNS)
-"""Columns of ``transmissions.csv`` / ``transmissions.parquet``: as the table (no names)."""
-FRAME_FILE_COLUMNS.pop("cause_name")
+FRAME_FILE_COLUMNS: dict[str, DTypeLike] = dict(FRAME_COLUMNS)
+"""Columns of ``transmissions.csv`` / ``transmissions.parquet``: those of the table (a numeric
+``cause`` only, as in earlier versions)."""
 
 
 class FrameLog:
