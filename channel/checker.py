@@ -349,9 +349,11 @@ def _check_post_reception(report: CheckReport, fresh: Callable[[], Any]) -> None
 
 def _check_reception(report: CheckReport, fresh: Callable[[], Any]) -> None:
     model = fresh()
-    sync = float(model.sync_threshold_dbm(6.0))
+    # version 2 (rate_sensitivity_dbm) or version 1 (sync_threshold_dbm, adapted by the medium)
+    level = getattr(model, "rate_sensitivity_dbm", None) or model.sync_threshold_dbm
+    sync = float(level(6.0))
     if not np.isfinite(sync):
-        report.errors.append(f"sync_threshold_dbm(6) = {sync}, expected a finite dBm value")
+        report.errors.append(f"{level.__name__}(6) = {sync}, expected a finite dBm value")
     for n in (1, MANY):
         power = np.linspace(-100.0, -60.0, n)
         out = model.decide(power, np.zeros(n), 6.0, 100, _rng(SEED))

@@ -43,3 +43,8 @@ class ChannelStageError(ChannelParameterError):
         self.model = model
         self.what = what
         super().__init__([(stage, f"model {model}: {what}")])
+        # SimPy re-raises a process's exception as ``type(e)(*e.args)``: keep it rebuildable
+        self.args = (stage, model, what)
+
+    def __str__(self) -> str:
+        return "; ".join(f"{key}: {msg}" for key, msg in self.problems)

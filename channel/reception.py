@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from channel.errors import ChannelParameterError, UnknownModelError
+from channel.goubet import eb_n0_db, frame_error_rate
 from channel.nist import certain_success_snr, chunk_success_rate, snr_for_per_db
 from channel.params import Problems, derived, param, raise_if_any, require_finite, require_positive
 from channel.protocols import FloatArray, LossCause, Reception, ReceptionModel, ReceptionModelV1
@@ -21,6 +22,9 @@ from channel.rates import RATES
 from channel.rates import rate as lookup_rate
 
 BOLTZMANN_J_PER_K = 1.380649e-23
+
+ERROR_MODELS = ("nist", "goubet2015")
+"""Frame error models of :class:`SinrReception`."""
 
 _PRO = np.int8(LossCause.PRO)
 _COL = np.int8(LossCause.COL)
@@ -137,16 +141,19 @@ class ThresholdReception:
 
 @dataclass(frozen=True)
 class SinrReception:
-    """SINR against thermal noise plus interference, NIST error model, one Bernoulli draw.
+    """SINR against thermal noise plus interference, an error model, one Bernoulli draw.
 
     ``SINR = P / (N + I)`` with ``N = k T B NF``. There is no sensitivity cut: every receiver
-    the medium locked on the frame decodes it with probability
-    ``PSR = chunk_success_rate(rate, SINR, 8 × frame_bytes)`` using one uniform ``u`` per
-    receiver (drawn for every receiver, so the stream advances by ``n`` whatever happens).
-    A failed frame is ``COL`` if it would have been decoded with the same ``u`` without the
-    interferers (``u < PSR(P / N)``), else ``PRO``.
+    the medium locked on the frame decodes it with probability ``PSR(SINR)`` using one uniform
+    ``u`` per receiver (drawn for every receiver, so the stream advances by ``n`` whatever
+    happens). A failed frame is ``COL`` if it would have been decoded with the same ``u``
+    without the interferers (``u < PSR(P / N)``), else ``PRO``. ``error_model`` chooses PSR:
+    ``"nist"`` is ``chunk_success_rate(rate, SINR, 8 × frame_bytes)``; ``"goubet2015"`` is
+    ``1 − FER(Eb/N0)`` of :mod:`channel.goubet` (the curve Sepulcre et al. 2022 use, one curve
+    for every rate and frame size).
     """
 
+    error_model: str = param("nist", "frame error model: 'nist' or 'goubet2015' (Sepulcre 2022)")
     noise_figure_db: float = param(7.0, "receiver noise figure NF (dB, ≥ 0)")
     temperature_k: float = param(290.0, "noise temperature T (K, > 0)")
     bandwidth_hz: float = param(10e6, "noise bandwidth B (Hz, > 0)")
@@ -161,6 +168,13 @@ class SinrReception:
             )
         require_positive(problems, "temperature_k", self.temperature_k)
         require_positive(problems, "bandwidth_hz", self.bandwidth_hz)
+        if self.error_model not in ERROR_MODELS:
+            problems.append(
+                (
+                    "error_model",
+                    f"must be one of {', '.join(ERROR_MODELS)}, got {self.error_model!r}",
+                )
+            )
         return problems
 
     def __post_init__(self) -> None:
@@ -196,20 +210,28 @@ class SinrReception:
         sinr = signal_mw / (interference + self._noise_mw)
         n_bits = 8 * int(frame_bytes)
         u = rng.random(rx.shape)
-        # Evaluate the error model only where the outcome is uncertain: below the SNR where
-        # the success rate is exactly 1.0 (same result as evaluating everywhere).
-        psr = np.ones(rx.shape)
-        uncertain = np.flatnonzero(sinr < certain_success_snr(rate_mbps))
-        if uncertain.size:
-            psr[uncertain] = chunk_success_rate(rate_mbps, sinr[uncertain], n_bits)
+        psr = self._success_rate(rate_mbps, sinr, n_bits)
         failed = u >= psr
         cause = failed.view(np.int8) * _PRO
         interfered = failed & (interference > 0.0)
         if np.count_nonzero(interfered):
             snr_alone = signal_mw[interfered] / self._noise_mw
-            would_decode = u[interfered] < chunk_success_rate(rate_mbps, snr_alone, n_bits)
+            would_decode = u[interfered] < self._success_rate(rate_mbps, snr_alone, n_bits)
             cause[np.flatnonzero(interfered)[would_decode]] = _COL
         return Reception(decoded=~failed, cause=cause, sinr_db=10.0 * np.log10(sinr))
+
+    def _success_rate(self, rate_mbps: float, sinr: FloatArray, n_bits: int) -> FloatArray:
+        """PSR of the error model at linear ``sinr`` (shape kept)."""
+        if self.error_model == "goubet2015":
+            sinr_db = 10.0 * np.log10(np.maximum(sinr, 1e-30))
+            return 1.0 - frame_error_rate(eb_n0_db(sinr_db, rate_mbps, self.bandwidth_hz))
+        # NIST only where the outcome is uncertain: below the SNR where the success rate is
+        # exactly 1.0 (same result as evaluating everywhere).
+        psr = np.ones(sinr.shape)
+        uncertain = np.flatnonzero(sinr < certain_success_snr(rate_mbps))
+        if uncertain.size:
+            psr[uncertain] = chunk_success_rate(rate_mbps, sinr[uncertain], n_bits)
+        return psr
 
 
 _V1_CAUSES = np.full(256, _PRO, dtype=np.int8)

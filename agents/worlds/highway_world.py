@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agents.periodic import wrapped_offsets_m
 from agents.vehicle import (
     FloatArray,
     VehicleConfigError,
@@ -32,10 +33,7 @@ from agents.vehicle import (
 
 PLACEMENTS = ("regular", "uniform")
 
-
-def wrapped_offsets_m(dx_m: FloatArray, length_m: float) -> FloatArray:
-    """Signed x offsets folded into [−length_m/2, length_m/2) (m): the short way round."""
-    return np.mod(np.asarray(dx_m, dtype=np.float64) + 0.5 * length_m, length_m) - 0.5 * length_m
+__all__ = ["HighwayWorld", "HighwayWorldConfig", "highway_names", "wrapped_offsets_m"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,6 +109,8 @@ class HighwayWorld:
         n = config.count
         self.config = config
         self.length_m = config.length_m
+        self.period_x_m = config.length_m
+        """x wraps around at this (m): a :class:`~agents.periodic.PeriodicWorld`."""
         self.names = highway_names(n)
         self.specs = (config.vehicle,) * n
         self.time_s = 0.0

@@ -10,6 +10,7 @@ from agents.pedestrian import PedestrianEvent
 from agents.vehicle import VehicleConfigError
 from agents.worlds import ParkedWorldConfig, TrackWorldConfig
 from agents.worlds import build_world as build_agents_world
+from agents.worlds.highway_world import HighwayWorldConfig
 from cosim.config.mobility_section import MobilitySection
 from cosim.errors import Problem
 
@@ -34,6 +35,25 @@ PARKED_KEYS = {
     "line_length_m": "mobility.parked.length_m",
     "spacing_m": "mobility.parked.spacing_m",
 }
+
+
+HIGHWAY_KEYS = {
+    name: f"mobility.highway.{name}"
+    for name in ("length_m", "density_per_m", "lanes", "lane_width_m", "speed_mps", "placement")
+}
+
+
+def highway_config(mobility: MobilitySection) -> HighwayWorldConfig:
+    """The agents-side configuration of ``[mobility.highway]`` (raises VehicleConfigError)."""
+    h = mobility.highway
+    return HighwayWorldConfig(
+        length_m=h.length_m,
+        density_per_m=h.density_per_m,
+        lanes=h.lanes,
+        lane_width_m=h.lane_width_m,
+        speed_mps=h.speed_mps,
+        placement=h.placement,
+    )
 
 
 def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldConfig:
@@ -89,6 +109,12 @@ def mobility_problems(mobility: MobilitySection) -> list[Problem]:
     The world is built (a few milliseconds) because some checks, such as a platoon longer
     than the lap, need the track.
     """
+    if mobility.kind == "highway":
+        try:
+            highway_config(mobility)
+        except VehicleConfigError as exc:
+            return [Problem(dotted_key(key, HIGHWAY_KEYS), msg) for key, msg in exc.problems]
+        return []
     keys = PARKED_KEYS if mobility.kind == "parked" else TRACK_KEYS
     try:
         build_agents_world(world_config(mobility))  # some checks need the built track

@@ -76,11 +76,41 @@ class ParkedSection:
 
 
 @dataclass(frozen=True)
+class HighwaySection:
+    """``[mobility.highway]``: a straight multi-lane road that wraps around (infinite highway)."""
+
+    length_m: float = field(
+        default=5000.0, metadata=meta("road length (m); x wraps around at it", gt=0.0)
+    )
+    density_per_m: float = field(
+        default=0.12, metadata=meta("vehicles per metre of road, all lanes (veh/m)", gt=0.0)
+    )
+    lanes: int = field(default=1, metadata=meta("parallel lanes", min=1, max=16))
+    lane_width_m: float = field(
+        default=4.0, metadata=meta("distance between lane centres (m)", gt=0.0)
+    )
+    speed_mps: float = field(
+        default=0.0, metadata=meta("speed of every vehicle along +x (m/s); 0 parks them", min=0.0)
+    )
+    placement: str = field(
+        default="regular",
+        metadata=meta(
+            "regular (equal spacing, lanes staggered) | uniform (random, from the seed)",
+            choices=("regular", "uniform"),
+        ),
+    )
+
+
+@dataclass(frozen=True)
 class MobilitySection:
     """``[mobility]``: how vehicles move."""
 
     kind: str = field(
-        default="track", metadata=meta("track | road | parked", choices=("track", "road", "parked"))
+        default="track",
+        metadata=meta(
+            "track | road | parked | highway",
+            choices=("track", "road", "parked", "highway"),
+        ),
     )
     motion_step_s: float = field(
         default=0.02, metadata=meta("kinematics integration step (s)", gt=0.0, max=0.1)
@@ -96,3 +126,4 @@ class MobilitySection:
     follower: FollowerSection = field(default_factory=FollowerSection)
     pedestrian: PedestrianSection = field(default_factory=PedestrianSection)
     parked: ParkedSection = field(default_factory=ParkedSection)
+    highway: HighwaySection = field(default_factory=HighwaySection)

@@ -24,6 +24,7 @@ import numpy as np
 import simpy
 from numpy.typing import NDArray
 
+from agents.periodic import PeriodicWorld
 from agents.sensing import SensorNoise, VehicleSensor
 from agents.worlds.base import World
 from cosim.config.scenario import Scenario
@@ -201,6 +202,8 @@ class Simulation:
             cutoff_dbm=radio.cutoff_dbm,
             subscribers=self.frame_subscribers,
             on_deliver=self._deliver,
+            wants_deliveries=lambda: bool(self._delivery_subscribers),
+            period_x_m=self.world.period_x_m if isinstance(self.world, PeriodicWorld) else None,
             post_reception=post_reception,
         )
         return [

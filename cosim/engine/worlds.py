@@ -5,18 +5,31 @@ from __future__ import annotations
 from agents.worlds import ParkedWorldConfig
 from agents.worlds import build_world as build_agents_world
 from agents.worlds.base import World
+from agents.worlds.highway_world import HighwayWorld, highway_names
 from agents.worlds.names import default_names
-from cosim.config.mobility_checks import world_config
+from cosim.config.mobility_checks import highway_config, world_config
 from cosim.config.scenario import Scenario
+from cosim.engine.seeds import Purpose, Streams
 
 
 def build_world(scenario: Scenario) -> World:
     """The world of ``scenario`` (motion is deterministic; sensor noise lives in the sensors)."""
+    if scenario.mobility.kind == "highway":
+        return highway_world(scenario)
     return build_agents_world(world_config(scenario.mobility))
+
+
+def highway_world(scenario: Scenario) -> HighwayWorld:
+    """The wrap-around highway of ``[mobility.highway]``; a ``"uniform"`` placement draws from
+    the scenario seed's motion stream."""
+    rng = Streams(scenario.scenario.seed).generator(Purpose.MOTION, "highway")
+    return HighwayWorld(highway_config(scenario.mobility), rng)
 
 
 def vehicle_names(scenario: Scenario) -> tuple[str, ...]:
     """Names of the scenario's vehicles, in station order, without building the world."""
+    if scenario.mobility.kind == "highway":
+        return highway_names(highway_config(scenario.mobility).count)
     config = world_config(scenario.mobility)
     if isinstance(config, ParkedWorldConfig):
         return config.names or default_names(config.count)

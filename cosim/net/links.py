@@ -25,6 +25,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from agents.periodic import wrapped_offsets_m
 from channel.guard import call, checked
 from channel.path_loss import SPEED_OF_LIGHT_MPS
 from channel.protocols import FadingModel, PathLossModel
@@ -113,6 +114,10 @@ class LinkTable:
         Distances are clamped to at least this (m) before path loss.
     window_base_s : float
         CCA time + RX/TX turnaround (s), to which each link's d/c is added.
+    period_x_m : float, optional
+        The world wraps around in x with this period (m): x offsets are folded the short way
+        round (:func:`agents.periodic.wrapped_offsets_m`) before distances are taken. None: a
+        plane.
     """
 
     def __init__(
@@ -124,7 +129,13 @@ class LinkTable:
         cutoff_dbm: float,
         min_distance_m: float,
         window_base_s: float = 0.0,
+        period_x_m: float | None = None,
     ) -> None:
+        if period_x_m is not None and not (period_x_m > 0.0 and np.isfinite(period_x_m)):
+            raise ValueError(
+                f"period_x_m must be a finite length > 0 m or None, got {period_x_m!r}"
+            )
+        self._period_x_m = period_x_m
         self._window_base_s = window_base_s
         self._positions_m = positions_m
         self._path_loss = path_loss
@@ -173,6 +184,8 @@ class LinkTable:
             if pos is None:
                 raise PositionsShapeError("LinkTable.refresh() must be called before links()")
             delta = pos - pos[sender]
+            if self._period_x_m is not None:
+                delta[:, 0] = wrapped_offsets_m(delta[:, 0], self._period_x_m)
             dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
             model = self._path_loss
             gain = call(

@@ -137,6 +137,13 @@ class Medium:
         outcomes when it ends (the frame log is one of them).
     on_deliver : callable, optional
         ``on_deliver(frame, receiver_index, rx_time_s)`` for each decoded frame, at its arrival.
+    wants_deliveries : callable () -> bool, optional
+        Asked at each frame's end: when it says False, no delivery event is scheduled (nobody
+        consumes them; at a few hundred stations they are most of the kernel's events).
+        Default: always when ``on_deliver`` is given.
+    period_x_m : float, optional
+        The world wraps around in x with this period (m; :class:`agents.periodic.PeriodicWorld`):
+        distances are taken the short way round. None: a plane.
     cbr_window_s, cbr_threshold_dbm : float
         Channel busy ratio window (s) and threshold (dBm), ETSI TS 102 687: 0.1 s, −85 dBm.
     post_reception : callable, optional
@@ -164,6 +171,8 @@ class Medium:
         min_distance_m: float = 1.0,
         subscribers: Sequence[FrameSubscriber] = (),
         on_deliver: DeliverCallback | None = None,
+        wants_deliveries: Callable[[], bool] | None = None,
+        period_x_m: float | None = None,
         cbr_window_s: float = CBR_WINDOW_S,
         cbr_threshold_dbm: float = CBR_THRESHOLD_DBM,
         post_reception: PostReception | None = None,
@@ -215,6 +224,7 @@ class Medium:
         self.subscribers = tuple(subscribers)
         self._out_of_range_wanted = any(sub.wants_out_of_range for sub in self.subscribers)
         self.on_deliver = on_deliver
+        self._wants_deliveries = wants_deliveries
         self._post_reception = post_reception
         self._links = LinkTable(
             positions_m,
@@ -224,6 +234,7 @@ class Medium:
             self.cutoff_dbm,
             self.min_distance_m,
             self.window_base_s,
+            period_x_m,
         )
         self._fading = fading_rows(fading, link_rngs, n)
         self._reception = as_reception_model(reception)
@@ -446,7 +457,12 @@ class Medium:
                 out_dbm = links.all_mean_rx_dbm[out] + fade_db[out]
                 self._each_receptions(frame, out, nan, sen, links.all_distance_m[out], out_dbm, nan)
 
-        if self.on_deliver is not None and np.count_nonzero(decoded):
+        wanted = self._wants_deliveries
+        if (
+            self.on_deliver is not None
+            and (wanted is None or wanted())
+            and np.count_nonzero(decoded)
+        ):
             self._schedule_deliveries(frame, cand[decoded], links.delay_s[decoded])
 
         listener = self._listeners[s]
