@@ -1,0 +1,5 @@
+"""``python -m cosim.validation`` is ``python -m cosim.validation.highway``."""
+
+from cosim.validation.highway import main
+
+raise SystemExit(main())
