@@ -16,11 +16,15 @@ SCENARIOS = sorted(
     p for p in (ROOT / "scenarios").glob("*.toml") if "sweep" not in tomllib.loads(p.read_text())
 )
 """Every scenario file (sweep files, with a [sweep] table, have their own tests)."""
+SHORTER = {"highway": ["mobility.highway.length_m=300"]}
+"""Extra overrides of scenarios too large for a test at full size (36 vehicles instead of 600)."""
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_scenario_runs_shortened(path: Path, tmp_path: Path, model_cache: str) -> None:
-    scenario = load_scenario(path, ["scenario.duration_s=15", model_cache])
+    scenario = load_scenario(
+        path, ["scenario.duration_s=15", model_cache, *SHORTER.get(path.stem, [])]
+    )
     result = run(scenario, tmp_path / "out")
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary == result.summary

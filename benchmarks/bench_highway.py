@@ -1,0 +1,208 @@
+"""Speed and memory at highway scale: the kernel and the network alone, per vehicle count.
+
+Plain script (the machine may be shared: figures are noisy, print ``uptime`` beside them)::
+
+    python benchmarks/bench_highway.py target [--sim-s 5]            # 600 vehicles, 5 km
+    python benchmarks/bench_highway.py growth [--sim-s 2]            # N = 100 … 1200
+    python benchmarks/bench_highway.py cutoff [--sim-s 3]            # PDR at two cut-offs
+    python benchmarks/bench_highway.py profile [--sim-s 2]           # cProfile, top 25
+
+Setup: ``scenarios/highway.toml`` (WINNER+ B1, 3 dB log-normal shadowing, no fast fading,
+−85 dBm CCA, −95 dBm noise, 190 B + 30 B at 10 Hz, 18 Mbps, 23 dBm, parked vehicles at equal
+spacing on a wrapped road), ``outputs.frames = "none"``, no awareness. "kernel" is
+:class:`cosim.engine.kernel.Simulation` (sensors, sample log, motion ticks, content policy);
+"network" is the same :class:`~cosim.net.medium.Medium`, stations and channel stages with a bare
+beacon process per station — what the MAC/PHY costs alone. Timings are of ``env.run`` only
+(construction excluded); peak memory is the process's maximum resident set.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import os
+import pstats
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import simpy
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cosim.config.scenario import load_scenario  # noqa: E402
+from cosim.engine.kernel import Simulation  # noqa: E402
+from cosim.engine.seeds import Purpose, Streams  # noqa: E402
+from cosim.engine.worlds import build_world  # noqa: E402
+from cosim.net.link_stages import LinkStages  # noqa: E402
+from cosim.net.medium import Medium  # noqa: E402
+from cosim.net.station import Station  # noqa: E402
+from cosim.outputs.run_outputs import RunOutputs  # noqa: E402
+
+SCENARIO = ROOT / "scenarios" / "highway.toml"
+
+
+def scenario(n: int, length_m: float, reception: str, sim_s: float, extra: tuple[str, ...] = ()):
+    """The highway scenario with ``n`` vehicles on ``length_m`` (density n / length)."""
+    sets = [
+        f"mobility.highway.length_m={length_m}",
+        f"mobility.highway.density_per_m={n / length_m!r}",
+        f"channel.reception={reception!r}",
+        f"scenario.duration_s={sim_s}",
+        *extra,
+    ]
+    return load_scenario(SCENARIO, sets)
+
+
+def kernel_run(sc: Any) -> dict[str, float]:
+    """Time ``Simulation.run`` of ``sc`` (logs streamed to a temporary directory, none kept)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        outputs = RunOutputs(sc, build_world(sc), Path(tmp))
+        sim = Simulation(
+            sc, outputs.world, frame_subscribers=outputs.frame_subscribers, records=outputs
+        )
+        t0, c0 = time.perf_counter(), time.process_time()
+        sim.run()
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        frames = sum(st.counters.transmitted for st in sim.stations)
+        outputs.aggregates.finish()
+        received = int(outputs.aggregates.distance_table()["received"].sum())
+    return {"wall_s": wall, "cpu_s": cpu, "frames": frames, "received": received}
+
+
+def network_run(sc: Any) -> dict[str, float]:
+    """The same medium, stations and channel stages with a bare 10 Hz beacon per station."""
+    world = build_world(sc)
+    names = tuple(world.names)
+    n = len(names)
+    env = simpy.Environment()
+    streams = Streams(sc.scenario.seed)
+    radio = sc.radio
+    path_loss, fading, reception = sc.channel.models()
+    link_rngs = streams.generators(Purpose.LINK_FADING, names)
+    shadowing = sc.channel.build("shadowing")
+    key = streams.counter_key(Purpose.CHANNEL_STATE)
+    stages = LinkStages(
+        fading, shadowing, link_rngs, names, lambda: env.now, radio.frequency_hz,
+        int(key[0]) | int(key[1]) << 64,
+    )  # fmt: skip
+    stages.on_motion(world.positions_m(), world.states().speed_mps)
+    received = [0]
+
+    class Count:
+        wants_out_of_range = False
+
+        def on_frame(self, frame: Any, cause: Any = None) -> None:
+            pass
+
+        def on_receptions(self, frame: Any, receiver: Any, rx_time_s: Any, *rest: Any) -> None:
+            received[0] += int(np.count_nonzero(np.isfinite(rx_time_s)))
+
+    medium = Medium(
+        env, world.positions_m, path_loss, stages, reception,
+        freq_hz=radio.frequency_hz, tx_power_dbm=np.full(n, radio.tx_power_dbm),
+        link_rngs=link_rngs, decision_rngs=streams.generators(Purpose.RX_DECISION, names),
+        cca_threshold_dbm=radio.cca_threshold_dbm, cutoff_dbm=radio.cutoff_dbm,
+        subscribers=(Count(),), period_x_m=world.period_x_m,
+    )  # fmt: skip
+    stations = [
+        Station(env, medium, i, radio.access_category, radio.data_rate_mbps,
+                rng=streams.generator(Purpose.MAC_BACKOFF, names[i]))
+        for i in range(n)
+    ]  # fmt: skip
+    period = 1.0 / sc.traffic.sample_rate_hz
+    jitter = sc.traffic.jitter_s
+    size = sc.traffic.frame_bytes
+
+    def beacon(station: Station, rng: np.random.Generator) -> Any:
+        phase = float(rng.uniform(0, period))
+        k = 0
+        while True:
+            due = phase + k * period + float(rng.uniform(0.0, jitter))
+            yield env.timeout(max(0.0, due - env.now))
+            k += 1
+            station.send(size, None)
+
+    for i, st in enumerate(stations):
+        env.process(beacon(st, streams.generator(Purpose.SAMPLING_PHASE, names[i])))
+    t0, c0 = time.perf_counter(), time.process_time()
+    env.run(until=sc.scenario.duration_s)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    frames = sum(st.counters.transmitted for st in stations)
+    return {"wall_s": wall, "cpu_s": cpu, "frames": frames, "received": received[0]}
+
+
+def _row(label: str, n: int, sim_s: float, r: dict[str, float]) -> dict[str, Any]:
+    rx = max(r["received"], 1)
+    return {
+        "case": label,
+        "n": n,
+        "x_real_time_cpu": sim_s / r["cpu_s"],
+        "x_real_time_wall": sim_s / r["wall_s"],
+        "cpu_s_per_sim_s": r["cpu_s"] / sim_s,
+        "us_per_delivered": r["cpu_s"] / rx * 1e6,
+        "frames": r["frames"],
+        "delivered": r["received"],
+        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
+def _subprocess(args: list[str]) -> dict[str, Any]:
+    """One measurement in a fresh process (so peak memory is its own)."""
+    out = subprocess.run(
+        [sys.executable, __file__, "one", *args], capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("what", choices=("target", "growth", "cutoff", "profile", "one"))
+    parser.add_argument("rest", nargs="*")
+    parser.add_argument("--sim-s", type=float, default=3.0)
+    args = parser.parse_args()
+    print(f"# uptime: {os.popen('uptime').read().strip()}", file=sys.stderr)
+    if args.what == "one":
+        mode, n, length, reception, sim_s, *extra = args.rest
+        sc = scenario(int(n), float(length), reception, float(sim_s), tuple(extra))
+        r = kernel_run(sc) if mode == "kernel" else network_run(sc)
+        print(json.dumps(_row(f"{mode} {reception}", int(n), float(sim_s), r)))
+        return
+    if args.what == "target":
+        for rec in ("threshold", "sinr"):
+            for mode in ("kernel", "network"):
+                row = _subprocess([mode, "600", "5000", rec, str(args.sim_s)])
+                print(json.dumps(row), flush=True)
+        return
+    if args.what == "growth":
+        for n in (100, 300, 600, 1200):
+            for label, length in (("density", n / 0.12), ("length", 5000.0)):
+                for mode in ("kernel", "network"):
+                    row = _subprocess([mode, str(n), str(length), "sinr", str(args.sim_s)])
+                    row["constant"] = label
+                    print(json.dumps(row), flush=True)
+        return
+    if args.what == "profile":
+        sc = scenario(600, 5000.0, "sinr", args.sim_s)
+        prof = cProfile.Profile()
+        prof.enable()
+        kernel_run(sc)
+        prof.disable()
+        buf = io.StringIO()
+        pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(25)
+        print(buf.getvalue())
+        return
+    if args.what == "cutoff":
+        raise SystemExit("see cosim.validation runs at radio.cutoff_dbm = -110 and -140")
+
+
+if __name__ == "__main__":
+    main()
