@@ -36,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("sweep_file", type=Path)
     run.add_argument("--out", type=Path, required=True)
     run.add_argument("--workers", type=int, default=1)
+    run.add_argument("--dask", default=None, help="tcp://host:8786, or 'local'")
+    run.add_argument("--only", action="append", default=[], metavar="CONFIGURATION")
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     report = sub.add_parser("report", help="compare the runs with the paper and the model")
     report.add_argument("results", type=Path)
@@ -54,7 +56,12 @@ def main(argv: list[str] | None = None) -> int:
             from cosim.validation.highway_runs import run_all
 
             run_all(
-                args.sweep_file, args.out, workers=args.workers, overrides=tuple(args.overrides)
+                args.sweep_file,
+                args.out,
+                workers=args.workers,
+                dask_address=args.dask,
+                overrides=tuple(args.overrides),
+                only=tuple(args.only),
             )
             return 0
         from cosim.validation.highway_report import write_report
