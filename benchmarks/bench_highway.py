@@ -38,7 +38,8 @@ import simpy
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cosim.config.scenario import load_scenario  # noqa: E402
+from cosim.config.overrides import apply_overrides  # noqa: E402
+from cosim.config.scenario import read_toml, validate_table  # noqa: E402
 from cosim.engine.kernel import Simulation  # noqa: E402
 from cosim.engine.seeds import Purpose, Streams  # noqa: E402
 from cosim.engine.worlds import build_world  # noqa: E402
@@ -59,7 +60,11 @@ def scenario(n: int, length_m: float, reception: str, sim_s: float, extra: tuple
         f"scenario.duration_s={sim_s}",
         *extra,
     ]
-    return load_scenario(SCENARIO, sets)
+    table = apply_overrides(read_toml(SCENARIO), sets)
+    if reception == "threshold":  # the SINR receiver's keys are not the threshold's
+        for key in ("error_model", "noise_figure_db"):
+            table["channel"].pop(key, None)
+    return validate_table(table, str(SCENARIO), "highway", SCENARIO.parent)
 
 
 def kernel_run(sc: Any) -> dict[str, float]:

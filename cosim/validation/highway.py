@@ -44,6 +44,16 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--write", type=Path, required=True, help="the Markdown report")
     report.add_argument("--figures", type=Path, default=None, help="default: beside --write")
     report.add_argument("--reference", type=Path, default=REFERENCE)
+    report.add_argument(
+        "--beside",
+        action="append",
+        default=[],
+        metavar="LABEL=DIR",
+        help="a variant's results tabulated beside the main ones (repeatable)",
+    )
+    report.add_argument(
+        "--notes", type=Path, default=None, help="Markdown inserted after the table"
+    )
     return parser
 
 
@@ -67,7 +77,14 @@ def main(argv: list[str] | None = None) -> int:
         from cosim.validation.highway_report import write_report
 
         figures = args.figures or args.write.parent / "figures"
-        write_report(args.results, args.write, figures, args.reference)
+        beside = []
+        for item in args.beside:
+            label, sep, directory = item.partition("=")
+            if not sep:
+                raise CosimError(f"--beside {item!r}: expected LABEL=DIR")
+            beside.append((label, Path(directory)))
+        notes = args.notes.read_text(encoding="utf-8") if args.notes else ""
+        write_report(args.results, args.write, figures, args.reference, tuple(beside), notes)
         return 0
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)

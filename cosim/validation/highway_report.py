@@ -187,7 +187,7 @@ def _figures(compared: list[Compared], figures: Path) -> list[str]:
     ]
 
 
-def report_markdown(compared: list[Compared], figure_paths: list[str]) -> str:
+def report_markdown(compared: list[Compared], figure_paths: list[str], notes: str = "") -> str:
     """The Markdown of the report (tables; figures linked by relative path)."""
     n_pass = sum(c.passed for c in compared)
     seeds = sorted({c.result.seeds for c in compared})
@@ -215,7 +215,7 @@ def report_markdown(compared: list[Compared], figure_paths: list[str]) -> str:
             f"{c.vs_model[0]:.3f} | {c.vs_model[1]:.3f} | {r.cbr:.3f} | {c.analytical.cbr:.3f} | "
             f"{r.queue_drops} | {'yes' if c.passed else '**no**'} |"
         )
-    lines += ["", *(f"![{Path(p).stem}]({p})" for p in figure_paths), ""]
+    lines += ["", notes, "", *(f"![{Path(p).stem}]({p})" for p in figure_paths), ""]
     lines += [
         "## Loss causes per bin",
         "",
@@ -248,9 +248,8 @@ def report_markdown(compared: list[Compared], figure_paths: list[str]) -> str:
     return "\n".join(lines)
 
 
-def write_report(results: Path, out: Path, figures: Path, reference: Path) -> list[Compared]:
-    """Compare every configuration under ``results`` and write ``out`` and its figures."""
-    papers = load_reference(reference)
+def compare_all(results: Path, papers: dict[HighwayConfig, Curve]) -> list[Compared]:
+    """Every configuration under ``results`` that has a published curve, compared."""
     compared = []
     for result in load_results(results):
         paper = papers.get(result.config)
@@ -258,9 +257,55 @@ def write_report(results: Path, out: Path, figures: Path, reference: Path) -> li
             logger.warning("%s: no published curve, skipped", result.config.name)
             continue
         compared.append(compare(result, paper))
+    return compared
+
+
+def beside_markdown(main: list[Compared], label: str, other: list[Compared]) -> str:
+    """A table of a variant (another error model, road length, cut-off) beside the main runs."""
+    by_name = {c.result.config.name: c for c in main}
+    lines = [
+        f"## Variant: {label}",
+        "",
+        "| configuration | seeds | vs paper mean | vs paper max | vs model mean | vs model max "
+        "| mean abs. PDR difference to the main runs | max | main runs' 95 % half-width (mean) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in other:
+        base = by_name.get(c.result.config.name)
+        if base is None:
+            diff = "–"
+        else:
+            d = np.abs(c.result.pdr - base.result.pdr)
+            half = float(np.mean(base.result.pdr_hi - base.result.pdr_lo) / 2)
+            diff = f"{d.mean():.4f} | {d.max():.4f} | {half:.4f}"
+        lines.append(
+            f"| `{c.result.config.name}` | {c.result.seeds} | {c.vs_paper[0]:.3f} | "
+            f"{c.vs_paper[1]:.3f} | {c.vs_model[0]:.3f} | {c.vs_model[1]:.3f} | {diff} |"
+        )
+    return "\n".join([*lines, ""])
+
+
+def write_report(
+    results: Path,
+    out: Path,
+    figures: Path,
+    reference: Path,
+    beside: tuple[tuple[str, Path], ...] = (),
+    notes: str = "",
+) -> list[Compared]:
+    """Compare every configuration under ``results`` and write ``out`` and its figures.
+
+    ``beside``: (label, results directory) of variants tabulated after the main table;
+    ``notes``: Markdown inserted after the main table (discussion of misses, run sizes).
+    """
+    papers = load_reference(reference)
+    compared = compare_all(results, papers)
     paths = _figures(compared, figures)
     rel = [os.path.relpath(Path(p).resolve(), out.parent.resolve()) for p in paths]
+    text = report_markdown(compared, rel, notes)
+    extra = [beside_markdown(compared, label, compare_all(d, papers)) for label, d in beside]
+    head, sep, tail = text.partition("## Loss causes per bin")
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(report_markdown(compared, rel), encoding="utf-8")
+    out.write_text(head + "\n".join(extra) + "\n" + sep + tail, encoding="utf-8")
     logger.info("wrote %s (%d configurations)", out, len(compared))
     return compared
