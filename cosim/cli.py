@@ -130,9 +130,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--set fixed.scenario.duration_s=10 (repeatable)",
     )
 
-<<<<<<< HEAD
     channels = sub.add_parser(
-        "channels", help="list the registered channel models, or check a plug-in (--check)"
+        "channels",
+        help="list the registered channel models, or check a plug-in (--check)",
+        parents=[verbose],
     )
     channels.add_argument(
         "--check",
@@ -151,12 +152,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--stage",
         choices=("path_loss", "shadowing", "fading", "reception", "post_reception"),
         help="the checked model's stage (default: inferred from its methods)",
-=======
-    sub.add_parser(
-        "channels",
-        help="list the registered channel models and their parameters",
-        parents=[verbose],
->>>>>>> main
     )
     return parser
 
