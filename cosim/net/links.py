@@ -1,19 +1,30 @@
-"""Per-sender link geometry: distances, mean received powers and the cut-off, cached per snapshot.
+"""Where the medium calls the channel stages: link geometry, path loss, shadowing and fading.
 
 The medium asks for the current positions once per frame. When they are unchanged since the last
 frame (parked vehicles, or several frames between two motion ticks), each sender's links are
 reused instead of recomputing distances and path gains.
+
+Per frame, the medium takes one row of gains of the sender to every station from a
+:class:`FadingRows` source: :class:`FadingDraws` for a stateless (v1) fading model alone, as
+before, or :class:`~cosim.net.link_stages.LinkStages` when a stage needs time, vehicle ids and
+kinematics (shadowing, fading with memory, post-reception losses). Every stage's output is
+checked where it is called (:mod:`channel.guard`): a model that raises or returns a wrong
+shape, NaN/inf or negative gains stops the run with one
+:class:`~channel.errors.ChannelStageError` naming the model, the stage and what was wrong.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from channel.guard import call, checked
 from channel.protocols import FadingModel, PathLossModel
+from channel.stages import is_link_fading
 from cosim.net.frames import IndexArray
 from cosim.net.phy import SPEED_OF_LIGHT_MPS
 
@@ -140,8 +151,11 @@ class LinkTable:
             raise PositionsShapeError("LinkTable.refresh() must be called before links()")
         delta = pos - pos[sender]
         dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-        gain_db = self._path_loss.gain_db(np.maximum(dist, self._min_distance_m), self._freq_hz)
-        mean_dbm = np.asarray(gain_db, dtype=np.float64) + self._tx_power_dbm[sender]
+        model = self._path_loss
+        gain_db = call(
+            "path_loss", model, model.gain_db, np.maximum(dist, self._min_distance_m), self._freq_hz
+        )
+        mean_dbm = checked("path_loss", model, gain_db, self._n) + self._tx_power_dbm[sender]
         within = mean_dbm >= self._cutoff_dbm
         within[sender] = False
         cand = np.flatnonzero(within)
@@ -181,6 +195,8 @@ class FadingDraws:
     def __init__(
         self, fading: FadingModel, rngs: list[np.random.Generator], n_stations: int
     ) -> None:
+        if is_link_fading(fading):
+            raise TypeError("FadingDraws draws stateless (v1) models only; use LinkStages")
         self._fading = fading
         self._rngs = rngs
         self._n = n_stations
@@ -193,12 +209,32 @@ class FadingDraws:
         """Gains ζ (linear) and ``10 log10 ζ`` (dB) of the next frame of ``sender``, (N,) each."""
         k = self._next[sender]
         if k >= self._rows:
-            zeta = np.asarray(
-                self._fading.power_gain(self._rngs[sender], self._rows * self._n), dtype=np.float64
-            ).reshape(self._rows, self._n)
+            size = self._rows * self._n
+            model = self._fading
+            drawn = call("fading", model, model.power_gain, self._rngs[sender], size)
+            zeta = checked("fading", model, drawn, size, non_negative=True).reshape(
+                self._rows, self._n
+            )
             self._linear[sender] = zeta
             with np.errstate(divide="ignore"):
                 self._db[sender] = 10.0 * np.log10(zeta)
             k = 0
         self._next[sender] = k + 1
         return self._linear[sender][k], self._db[sender][k]
+
+
+class FadingRows(Protocol):
+    """Where the medium takes per-frame gains from: :class:`FadingDraws` or :class:`LinkStages`."""
+
+    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and the same in dB of the next frame of ``sender``, (N,) each."""
+        ...
+
+
+def fading_rows(
+    fading: FadingModel | FadingRows, rngs: Sequence[np.random.Generator], n_stations: int
+) -> FadingRows:
+    """``fading`` if it already gives rows (a :class:`LinkStages`), else :class:`FadingDraws`."""
+    if callable(getattr(fading, "next_row", None)):
+        return fading  # type: ignore[return-value]
+    return FadingDraws(fading, list(rngs), n_stations)  # type: ignore[arg-type]
