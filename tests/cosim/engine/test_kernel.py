@@ -72,12 +72,18 @@ def test_parked_loss_ratio_equals_rician_closed_form(k_factor: float) -> None:
         "scenario.duration_s=600",
     )
     rec = sim.log.receptions()
-    n = rec["rx_time_s"].size
-    assert n >= 11_900  # 2 links × 10 Hz × 600 s, less the last frames still on air
-    assert set(np.unique(rec["cause"])) <= {LossCause.NONE, LossCause.SEN, LossCause.PRO}
+    assert rec["rx_time_s"].size >= 11_900  # 2 links × 10 Hz × 600 s, less the frames on air
+    causes = {LossCause.NONE, LossCause.SEN, LossCause.PRO, LossCause.HALF_DUPLEX}
+    assert set(np.unique(rec["cause"])) <= causes
+    # Beacons of the two that start less than the collision window apart (phase difference
+    # plus jitter) are lost to half duplex, a MAC loss: the channel's closed form is for the rest.
+    channel = rec["cause"] != LossCause.HALF_DUPLEX
+    assert channel.mean() > 0.95
+    n = int(channel.sum())
     expected = rician_outage(k_factor, 10 ** (-margin_db / 10))
     tolerance = 4.5 * math.sqrt(expected * (1 - expected) / n)  # 4.5 binomial standard errors
-    assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
+    lost = float(np.isnan(rec["rx_time_s"][channel]).mean())
+    assert lost == pytest.approx(expected, abs=tolerance)
 
 
 @pytest.mark.parametrize("m", [1.0, 2.09])
