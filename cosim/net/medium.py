@@ -6,6 +6,10 @@ mean received power is above the cut-off; decoded frames are handed to ``on_deli
 arrival time, one event per distinct arrival time. What is on the air where (powers, locks,
 interference, carrier sense) is :class:`cosim.net.on_air.OnAirState`; the channel busy ratio is
 :class:`cosim.net.cbr.BusyRatioTracker`.
+
+Why this module is long: the physics is elsewhere (on-air state, links, CBR); what remains is
+the constructor's documented and checked contract (17 parameters, about a third of the file)
+and the two event handlers that tie the parts together, which read best next to each other.
 """
 
 from __future__ import annotations
