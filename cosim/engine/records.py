@@ -165,7 +165,8 @@ class SampleRecorder:
         if self._writer is None or self._finished:
             return
         self._spill()
-        for v in range(self.n_vehicles):
+        kept = self._writer.path is not None  # a "none" log writes nothing
+        for v in range(self.n_vehicles if kept else 0):
             records = self._spilled(v)
             for start in range(0, records.shape[0], BLOCK_ROWS):
                 self._writer.write(self._file_block(records[start : start + BLOCK_ROWS]))
