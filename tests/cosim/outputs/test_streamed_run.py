@@ -210,3 +210,14 @@ def test_parquet_logs_are_byte_identical_for_one_seed(tmp_path: Path) -> None:
     for stem in ("frames", "transmissions", "samples"):
         a = (tmp_path / "a" / f"{stem}.parquet").read_bytes()
         assert a == (tmp_path / "b" / f"{stem}.parquet").read_bytes()
+
+
+def test_logs_set_to_none_are_not_written_and_the_aggregates_stay(tmp_path: Path) -> None:
+    run_scenario(line(tmp_path), tmp_path / "csv", plots=False)
+    quiet = line(tmp_path, "outputs.frames=none", "outputs.samples=none")
+    run_scenario(quiet, tmp_path / "none", plots=True)
+    names = {p.name for p in (tmp_path / "none").iterdir()}
+    assert not names & {"frames.csv", "transmissions.csv", "samples.csv", "delay.png"}
+    assert {"summary.json", "distance_bins.csv", "pdr_distance.png"} <= names
+    for name in ("summary.json", "distance_bins.csv"):
+        assert (tmp_path / "none" / name).read_bytes() == (tmp_path / "csv" / name).read_bytes()
