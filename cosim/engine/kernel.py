@@ -43,6 +43,7 @@ from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import build_world
 from cosim.net.frames import Frame, FrameSubscriber, StationCounters
 from cosim.net.ideal import IdealNetwork, IdealStation
+from cosim.net.link_stages import LinkStages, needs_link_stages
 from cosim.net.medium import Medium
 from cosim.net.station import Station
 from cosim.outputs.frame_log import FrameLog
@@ -163,6 +164,25 @@ class Simulation:
 
     def _edca_stations(self, n: int, fading: Any, reception: Any) -> list[Sender]:
         radio = self.scenario.radio
+        link_rngs = self.streams.generators(Purpose.LINK_FADING, self.names)
+        shadowing = self.scenario.channel.build("shadowing")
+        post = self.scenario.channel.build("post_reception")
+        post_reception = None
+        if needs_link_stages(fading, shadowing, post):
+            key = self.streams.counter_key(Purpose.CHANNEL_STATE)
+            stages = LinkStages(
+                fading, shadowing, link_rngs, self.names, lambda: self.env.now,
+                radio.frequency_hz, int(key[0]) | int(key[1]) << 64, post,
+            )  # fmt: skip
+            if stages.has_post_reception:
+                post_reception = stages.post_reception_losses
+            world = self.world
+            stages.on_motion(world.positions_m(), world.states().speed_mps)
+            self.subscribe_ticks(lambda _now_s: stages.on_motion(
+                world.positions_m(), world.states().speed_mps
+            ))  # fmt: skip
+            self.subscribe_population(lambda *_: stages.set_vehicle_ids(tuple(world.names)))
+            fading = stages
         self.medium = Medium(
             self.env,
             self.world.positions_m,
@@ -171,12 +191,13 @@ class Simulation:
             reception,
             freq_hz=radio.frequency_hz,
             tx_power_dbm=np.full(n, radio.tx_power_dbm),
-            link_rngs=self.streams.generators(Purpose.LINK_FADING, self.names),
+            link_rngs=link_rngs,
             decision_rngs=self.streams.generators(Purpose.RX_DECISION, self.names),
             ed_threshold_dbm=radio.ed_threshold_dbm,
             cutoff_dbm=radio.cutoff_dbm,
             subscribers=self.frame_subscribers,
             on_deliver=self._deliver,
+            post_reception=post_reception,
         )
         return [
             Station(
