@@ -59,7 +59,8 @@ def pdr_figure(compared: Sequence[Compared], path: Path) -> str:
 
 def cause_figure(compared: Sequence[Compared], path: Path, at_most: int = 8) -> str:
     """Loss causes per bin (fraction of transmitted frames): cosim solid, model dotted."""
-    chosen = list(compared)[:at_most]
+    step = max(1, math.ceil(len(compared) / at_most))
+    chosen = list(compared)[::step][:at_most]  # spread over densities, rates and loads
     cols = 4
     rows = math.ceil(len(chosen) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)

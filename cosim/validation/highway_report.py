@@ -94,7 +94,10 @@ def load_config(directory: Path, config: HighwayConfig) -> ConfigResult:
     seeds = sorted(p for p in directory.glob("seed*") if (p / "distance_bins.csv").exists())
     if not seeds:
         raise ResultsError(f"{directory}: no seed*/distance_bins.csv")
-    pdrs, causes, cbrs, drops = [], {c: [] for c in CAUSES}, [], 0
+    pdrs: list[FloatArray] = []
+    causes: dict[str, list[FloatArray]] = {c: [] for c in CAUSES}
+    cbrs: list[float] = []
+    drops = 0
     centre = np.zeros(0)
     for seed in seeds:
         bins = _read_csv(seed / "distance_bins.csv")
