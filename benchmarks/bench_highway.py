@@ -30,7 +30,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import simpy
@@ -38,8 +38,9 @@ import simpy
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from agents.worlds.highway_world import HighwayWorld  # noqa: E402
 from cosim.config.overrides import apply_overrides  # noqa: E402
-from cosim.config.scenario import read_toml, validate_table  # noqa: E402
+from cosim.config.scenario import Scenario, read_toml, validate_table  # noqa: E402
 from cosim.engine.kernel import Simulation  # noqa: E402
 from cosim.engine.seeds import Purpose, Streams  # noqa: E402
 from cosim.engine.worlds import build_world  # noqa: E402
@@ -51,7 +52,9 @@ from cosim.outputs.run_outputs import RunOutputs  # noqa: E402
 SCENARIO = ROOT / "scenarios" / "highway.toml"
 
 
-def scenario(n: int, length_m: float, reception: str, sim_s: float, extra: tuple[str, ...] = ()):
+def scenario(
+    n: int, length_m: float, reception: str, sim_s: float, extra: tuple[str, ...] = ()
+) -> Scenario:
     """The highway scenario with ``n`` vehicles on ``length_m`` (density n / length)."""
     sets = [
         f"mobility.highway.length_m={length_m}",
@@ -116,7 +119,7 @@ def network_run(sc: Any) -> dict[str, float]:
         freq_hz=radio.frequency_hz, tx_power_dbm=np.full(n, radio.tx_power_dbm),
         link_rngs=link_rngs, decision_rngs=streams.generators(Purpose.RX_DECISION, names),
         cca_threshold_dbm=radio.cca_threshold_dbm, cutoff_dbm=radio.cutoff_dbm,
-        subscribers=(Count(),), period_x_m=world.period_x_m,
+        subscribers=(Count(),), period_x_m=cast(HighwayWorld, world).period_x_m,
     )  # fmt: skip
     stations = [
         Station(env, medium, i, radio.access_category, radio.data_rate_mbps,
