@@ -25,8 +25,8 @@ from channel.errors import ChannelParameterError, UnknownModelError
 from channel.fading import NakagamiFading, NoFading, RayleighFading, RicianFading
 from channel.gilbert_elliott import GilbertElliott, NoPostReception, PostReceptionModel
 from channel.path_loss import FriisPathLoss, LogDistancePathLoss, TwoRayGroundPathLoss
-from channel.protocols import FadingModel, PathLossModel, ReceptionModel
-from channel.reception import SinrReception, ThresholdReception
+from channel.protocols import FadingModel, PathLossModel, ReceptionModel, ReceptionModelV1
+from channel.reception import SinrReception, ThresholdReception, as_reception_model
 from channel.shadowing import LogNormalShadowing, NoShadowing
 from channel.stages import LinkFadingModel, ShadowingModel
 from channel.winner import WinnerB1LosPathLoss
@@ -37,7 +37,10 @@ _PROTOCOLS: dict[str, tuple[tuple[type, tuple[str, ...]], ...]] = {
     "path_loss": ((PathLossModel, ("gain_db",)),),
     "shadowing": ((ShadowingModel, ("link_shadow_db",)),),
     "fading": ((FadingModel, ("power_gain",)), (LinkFadingModel, ("link_power_gain",))),
-    "reception": ((ReceptionModel, ("sync_threshold_dbm", "decide")),),
+    "reception": (
+        (ReceptionModel, ("rate_sensitivity_dbm", "decide")),
+        (ReceptionModelV1, ("sync_threshold_dbm", "decide")),
+    ),
     "post_reception": ((PostReceptionModel, ("link_losses",)),),
 }
 """Stage → the Protocol versions it accepts, each with its methods (v1 first)."""
@@ -335,6 +338,8 @@ def build(stage: str, name: str, params: Mapping[str, object] | None = None) -> 
         problems.extend(p for p in validate() if p not in problems)
     if problems:
         raise ChannelParameterError(problems)
+    if stage == "reception":
+        return as_reception_model(model)  # version-1 plug-ins through their adapter
     if not any(isinstance(model, protocol) for protocol, _ in _PROTOCOLS[stage]):
         raise UnknownModelError([(stage, f"{name!r} does not satisfy {_protocol_names(stage)}")])
     return model

@@ -63,7 +63,15 @@ class IdealNetwork:
         now = self.env.now
         airtime = airtime_s(size_bytes, rate_mbps)
         frame = Frame(
-            self._next_id, sender, size_bytes, rate_mbps, payload, now, now, now + airtime
+            self._next_id,
+            sender,
+            size_bytes,
+            rate_mbps,
+            payload,
+            now,
+            tx_start_s=now,
+            tx_end_s=now + airtime,
+            tx_power_dbm=self.tx_power_dbm,
         )
         self._next_id += 1
         positions = self.positions_m()
