@@ -16,6 +16,8 @@ class Problem:
 
     key: str
     message: str
+    origin: str = ""
+    """Where the value came from when not from the file (``"--set"``, ``"--seed"``)."""
 
     def __str__(self) -> str:
         return f"{self.key}: {self.message}" if self.key else self.message
@@ -35,11 +37,34 @@ class ScenarioError(CosimError):
     def __init__(self, source: str, problems: Iterable[Problem]) -> None:
         self.source = source
         self.problems = list(problems)
-        super().__init__("\n".join(f"{source}: {p}" for p in self.problems))
+        super().__init__("\n".join(f"{p.origin or source}: {p}" for p in self.problems))
 
 
-class OutputExistsError(CosimError):
+class OutputDirectoryError(CosimError):
+    """An output directory cannot be used: no name, unwritable, or holding files cosim did not
+    write."""
+
+
+class OutputExistsError(OutputDirectoryError):
     """The output directory already holds results and overwriting was not asked for."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM, raised in the main thread so that every ``finally`` runs (staging
+    directories are removed, workers stopped) as for Ctrl-C.
+
+    Parameters
+    ----------
+    signum : int
+        The signal (``signal.SIGINT`` = 2, ``signal.SIGTERM`` = 15); the exit code is 128 + it.
+    what : str
+        What the interrupted command left, for its one line (``"nothing written"``).
+    """
+
+    def __init__(self, signum: int = 2, what: str = "") -> None:
+        super().__init__(signum, what)
+        self.signum = signum
+        self.what = what
 
 
 class ModelFileError(CosimError):
