@@ -1,24 +1,29 @@
 """The ``cosim`` command: parses arguments, calls the public API, maps typed errors to exit codes.
 
 Exit codes: 0 success, 1 some sweep runs failed (the others are kept), 2 bad input (scenario,
-sweep file, override, output directory, model file, executor).
+sweep file, override, output directory, model file, executor), 128 + the signal when SIGINT
+(130) or SIGTERM (143) stopped the command. Every failure is one line per problem on stderr;
+an interrupt is one line saying what was left (``interrupted; nothing written``).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 
-from agents.vehicle import VehicleConfigError
-from channel.errors import ChannelParameterError
-from cosim.errors import CosimError, ScenarioError
+from cosim.errors import CosimError, Interrupted, ScenarioError
 
 EXIT_OK = 0
 EXIT_RUNS_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_SIGNAL_BASE = 128
 
 
 def out_dir(text: str) -> Path:
@@ -91,8 +96,50 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+@contextmanager
+def interrupts_raise() -> Iterator[None]:
+    """While the command runs, SIGINT and SIGTERM raise :class:`Interrupted` in this thread.
+
+    Every ``finally`` then runs as for Ctrl-C: staging directories are removed, pool workers
+    stopped. Only the first signal raises; more of them (a second Ctrl-C) are ignored, so the
+    clean-up itself is not interrupted half-way. The previous handlers are restored after.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+    fired: list[int] = []
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if fired:
+            return
+        fired.append(signum)
+        raise Interrupted(signum)
+
+    previous = {
+        signum: signal.signal(signum, handler) for signum in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cosim`` console script; returns the exit code."""
+    with interrupts_raise():
+        try:
+            return run_command(argv)
+        except Interrupted as exc:
+            print(f"interrupted; {exc.what or 'nothing written'}", file=sys.stderr)
+            return EXIT_SIGNAL_BASE + exc.signum
+        except KeyboardInterrupt:  # raised by a handler other than ours
+            print("interrupted; nothing written", file=sys.stderr)
+            return EXIT_SIGNAL_BASE + signal.SIGINT
+
+
+def run_command(argv: Sequence[str] | None) -> int:
+    """Parse ``argv`` and run it, mapping every typed error to one line and an exit code."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -102,11 +149,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    from agents.vehicle import VehicleConfigError  # imported here: they load highway-env
+    from channel.errors import ChannelParameterError
+
     try:
         return dispatch(args)
     except ScenarioError as exc:
         for problem in exc.problems:
-            print(f"error: {exc.source}: {problem}", file=sys.stderr)
+            print(f"error: {problem.origin or exc.source}: {problem}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -114,6 +164,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (VehicleConfigError, ChannelParameterError) as exc:
         # validation checks these first; this is the net under combinations it cannot foresee
         print(f"error: {getattr(args, 'scenario', '')}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a file cosim reads or writes, outside the checks above
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
 
@@ -126,12 +180,10 @@ def dispatch(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.command == "sweep":
         return run_sweep_command(args)
-    overrides = list(args.overrides)
-    if getattr(args, "seed", None) is not None:
-        overrides.append(f"scenario.seed={args.seed}")
-    scenario = api.load_scenario(args.scenario, overrides)
+    scenario = api.load_scenario(args.scenario, args.overrides, seed=getattr(args, "seed", None))
     if args.command == "train":
-        models = api.train(scenario, args.out, force=args.force)
+        with reported_interrupt(args.out):
+            models = api.train(scenario, args.out, force=args.force)
         print(f"learned {len(models.names)} models ({', '.join(models.names)}) into {args.out}")
         return EXIT_OK
     if args.command == "validate":
@@ -139,10 +191,40 @@ def dispatch(args: argparse.Namespace) -> int:
         return EXIT_OK
     out = args.out if args.out is not None else Path("results") / scenario.name
     show_progress = not args.no_progress and sys.stderr.isatty()
-    result = api.run(scenario, out, force=args.force, progress=show_progress)
+    with reported_interrupt(out):
+        result = api.run(scenario, out, force=args.force, progress=show_progress)
     print(result.report())
     print(f"results written to {out}")
     return EXIT_OK
+
+
+@contextmanager
+def reported_interrupt(out: Path) -> Iterator[None]:
+    """Turn an interrupt of a command writing ``out`` into one that says what it left there.
+
+    The results are published in one rename with signals held (``signals_deferred``), so
+    ``out`` is either as before or complete: compare its list of files before and after.
+    """
+    from cosim.outputs.ownership import MARKER
+
+    def state() -> str | None:
+        try:
+            return (out / MARKER).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            return None
+
+    before = state()
+    try:
+        yield
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        after = state()
+        what = (
+            f"results written to {out}"
+            if after not in (None, before)
+            else (f"nothing written to {out}")
+        )
+        raise Interrupted(signum, what) from None
 
 
 def run_sweep_command(args: argparse.Namespace) -> int:

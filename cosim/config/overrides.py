@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import tomllib
 from collections.abc import Iterable, Mapping
+from dataclasses import replace
 from typing import Any
 
 from cosim.errors import Problem, ScenarioError
 
-OVERRIDES_SOURCE = "<--set>"
+OVERRIDES_SOURCE = "--set"
+"""Where a value given with ``--set`` came from, in error messages."""
 
 
 def parse_value(text: str) -> Any:
@@ -64,3 +66,33 @@ def apply_overrides(table: Mapping[str, Any], assignments: Iterable[str]) -> dic
 def deep_copy(table: Mapping[str, Any]) -> dict[str, Any]:
     """Copy nested dicts (values are immutable TOML scalars or lists, copied shallowly)."""
     return {k: deep_copy(v) if isinstance(v, Mapping) else v for k, v in table.items()}
+
+
+def set_keys(assignments: Iterable[str]) -> list[str]:
+    """The dotted keys ``assignments`` set (each already checked by :func:`apply_overrides`)."""
+    return [assignment.partition("=")[0].strip() for assignment in assignments]
+
+
+def attribute(exc: ScenarioError, origins: Mapping[str, str]) -> ScenarioError:
+    """``exc`` with each problem at an overridden key attributed to where its value came from.
+
+    Parameters
+    ----------
+    exc : ScenarioError
+        Problems found validating a file with overrides applied.
+    origins : mapping of str to str
+        Overridden dotted key → its origin (``"--set"``, ``"--seed"``); a later override of
+        the same key wins, as its value does.
+    """
+    problems = []
+    for problem in exc.problems:
+        origin = next(
+            (
+                origins[key]
+                for key in reversed(list(origins))
+                if problem.key == key or problem.key.startswith((f"{key}.", f"{key}["))
+            ),
+            "",
+        )
+        problems.append(replace(problem, origin=origin) if origin else problem)
+    return ScenarioError(exc.source, problems)

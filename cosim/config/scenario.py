@@ -18,7 +18,7 @@ from typing import Any
 from cosim.config.awareness_section import AwarenessSection, resolve_awareness
 from cosim.config.channel_section import ChannelConfig, build_channel_config
 from cosim.config.mobility_section import MobilitySection
-from cosim.config.overrides import apply_overrides
+from cosim.config.overrides import OVERRIDES_SOURCE, apply_overrides, attribute, set_keys
 from cosim.config.radio import RadioSection, TrafficSection
 from cosim.config.schema import build_section, meta, to_table, unknown_key
 from cosim.config.sensing import SensingSection
@@ -146,6 +146,13 @@ def cross_checks(sections: Mapping[str, Any]) -> list[Problem]:
         problems.extend(mobility_problems(mobility))
     radio: RadioSection = sections["radio"]
     traffic: TrafficSection = sections["traffic"]
+    if traffic.frame_bytes < 1:
+        problems.append(
+            Problem(
+                "traffic.payload_bytes",
+                "a frame of 0 bytes (payload_bytes + header_bytes = 0): expected ≥ 1 byte",
+            )
+        )
     if traffic.frame_bytes > 2304 + 34:
         problems.append(Problem("traffic.payload_bytes", "frame exceeds the 802.11 MSDU limit"))
     if radio.cutoff_dbm > radio.ed_threshold_dbm:
@@ -157,22 +164,48 @@ def cross_checks(sections: Mapping[str, Any]) -> list[Problem]:
     return problems
 
 
-def read_toml(path: Path) -> dict[str, Any]:
-    """Read a TOML file, turning a missing file or a syntax error into :class:`ScenarioError`."""
+EMPTY_FILE_HINT = (
+    "the file is empty, and an empty scenario would silently run every default; a minimal "
+    "scenario is the two lines '[scenario]' and 'duration_s = 20' (every other key has a "
+    "default, see docs/scenarios.md)"
+)
+
+BOM = "\ufeff"
+"""A UTF-8 byte-order mark, written by some Windows editors; TOML forbids it, cosim skips it."""
+
+
+def read_toml(path: Path, *, allow_empty: bool = False) -> dict[str, Any]:
+    """Read a TOML file, turning a missing, empty or malformed file into :class:`ScenarioError`.
+
+    A leading UTF-8 byte-order mark is skipped. A file with no keys at all is refused unless
+    ``allow_empty``: it is far more likely a mistake than a wish for every default.
+    """
     source = str(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError(source, [Problem("", "file not found")]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(source, [Problem("", f"cannot read the file: {exc}")]) from None
+    except IsADirectoryError:
+        raise ScenarioError(source, [Problem("", "is a directory, expected a TOML file")]) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            source, [Problem("", f"not UTF-8 text (byte {exc.start}): save it as UTF-8")]
+        ) from None
+    except OSError as exc:
+        problem = Problem("", f"cannot read the file ({exc.strerror})")
+        raise ScenarioError(source, [problem]) from None
     try:
-        return tomllib.loads(text)
+        table = tomllib.loads(text.removeprefix(BOM))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, [Problem("", f"not valid TOML: {exc}")]) from None
+    if not table and not allow_empty:
+        raise ScenarioError(source, [Problem("", EMPTY_FILE_HINT)])
+    return table
 
 
-def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
+def load_scenario(
+    path: str | Path, overrides: Iterable[str] = (), *, seed: int | None = None
+) -> Scenario:
     """Read, override and validate a scenario file.
 
     Parameters
@@ -181,12 +214,24 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
         The TOML file.
     overrides : iterable of str
         ``"dotted.key=value"`` assignments applied before validation (values parsed as TOML).
+    seed : int or None
+        ``scenario.seed``, applied after ``overrides`` (the CLI's ``--seed``).
 
     Raises
     ------
     ScenarioError
-        The file is missing, not TOML, or any key is unknown, mistyped or out of range.
+        The file is missing, empty, not TOML, or any key is unknown, mistyped or out of range;
+        a problem with a value given in ``overrides`` or ``seed`` says so (its ``origin`` is
+        ``"--set"`` or ``"--seed"``).
     """
     path = Path(path)
-    table = apply_overrides(read_toml(path), overrides)
-    return validate_table(table, str(path), default_name=path.stem, base_dir=path.parent)
+    assignments = list(overrides)
+    origins = dict.fromkeys(set_keys(assignments), OVERRIDES_SOURCE)
+    if seed is not None:
+        assignments.append(f"scenario.seed={seed}")
+        origins["scenario.seed"] = "--seed"
+    table = apply_overrides(read_toml(path), assignments)
+    try:
+        return validate_table(table, str(path), default_name=path.stem, base_dir=path.parent)
+    except ScenarioError as exc:
+        raise attribute(exc, origins) from None

@@ -29,6 +29,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 
 from cosim.errors import OutputDirectoryError, OutputExistsError
 from cosim.outputs.owners import TOKEN_TEXT, Owner
@@ -42,7 +43,7 @@ EMPTY_LOCK_GRACE_S = 10.0
 LEFTOVER = re.compile(
     rf"\.(?P<final>.+?)\.(?:(?P<token>{TOKEN_TEXT})\.[A-Za-z0-9_]+\.staging"
     rf"|(?P<old_token>{TOKEN_TEXT})\.old"
-    r"|(?P<legacy_random>[a-z0-9_]{8})\.staging|old-(?P<legacy_pid>\d+))"
+    r"|(?P<legacy_random>[a-z0-9_]+)\.staging|old-(?P<legacy_pid>\d+))"
 )
 """Staging and replaced directories beside a destination, this version's and earlier ones'."""
 
@@ -199,11 +200,19 @@ def remove_leftovers(directory: Path, final_name: str | None = None) -> int:
     return count
 
 
-def remove_stale_locks(directory: Path) -> int:
-    """Remove run locks (``.NAME.lock``) in ``directory`` whose writers are dead."""
+def remove_stale_locks(directory: Path, *, legacy_too: bool = False) -> int:
+    """Remove run locks (``.NAME.lock``) in ``directory`` whose writers are dead.
+
+    ``legacy_too`` also removes locks of earlier versions (a bare PID, no start time), for a
+    caller that knows no writer of that kind can be alive (a sweep holding its directory).
+    """
     count = 0
     for lock in directory.glob(".*.lock"):
-        if holder(lock) is None:
+        try:
+            legacy = lock.read_text(encoding="utf-8").strip().isdigit()
+        except (OSError, UnicodeDecodeError):
+            legacy = False
+        if holder(lock) is None or (legacy_too and legacy):
             lock.unlink(missing_ok=True)
             count += 1
     return count
@@ -314,13 +323,31 @@ def staged_directory(
 @contextmanager
 def signals_deferred() -> Iterator[None]:
     """Hold SIGINT and SIGTERM until the block ends (they are delivered right after), so an
-    interrupt never falls between the two renames of :func:`publish`."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    interrupt never falls between the two renames of :func:`publish`.
+
+    Python runs signal handlers only in the main thread, so only the main thread can be
+    interrupted there; elsewhere the block runs as it is. (Masking the signal would not do:
+    the kernel hands a process's signal to any thread that does not mask it.)
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+
+    def hold(signum: int, frame: FrameType | None) -> None:
+        caught.append(signum)
+
+    previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    held = {signum: old for signum, old in previous.items() if old is not None}
+    for signum in held:
+        signal.signal(signum, hold)
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        for signum, old in held.items():
+            signal.signal(signum, old)
+        for number in caught:
+            signal.raise_signal(number)  # now handled as it would have been
 
 
 def publish(staging: Path, final: Path) -> None:

@@ -9,6 +9,7 @@ Entry point: :func:`run_sweep`. The pieces: :mod:`~cosim.sweep.spec` (sweep file
 from cosim.sweep.aggregate import MissingRunError, mean_ci
 from cosim.sweep.execute import (
     SweepIncompleteError,
+    SweepInterrupted,
     SweepLockedError,
     SweepOutputError,
     SweepResult,
@@ -23,6 +24,7 @@ __all__ = [
     "ExecutorError",
     "MissingRunError",
     "SweepIncompleteError",
+    "SweepInterrupted",
     "SweepLockedError",
     "SweepOutputError",
     "SweepResult",

@@ -9,8 +9,10 @@ Layout of ``DIR``::
 
 A run is finished iff its ``summary.json`` exists: :func:`cosim.api.run` publishes the whole
 directory with one rename, so an interrupted sweep leaves finished runs and, at worst, staging
-directories (``runs/.*.staging``), which the next invocation deletes. Only one sweep may write a
-``DIR`` at a time (an advisory lock on ``DIR/.lock``).
+directories (``runs/.*.staging``) of dead writers, which the next invocation deletes. Only one
+sweep may write a ``DIR`` at a time (an advisory lock on ``DIR/.lock``), ``DIR`` must be new,
+empty or this sweep's, and a new ``DIR`` in which no run finished is removed again when the
+sweep fails or is interrupted.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import fcntl
 import json
 import logging
 import shutil
+import signal
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -27,8 +30,9 @@ from pathlib import Path
 from typing import Any
 
 from cosim.awareness.models import obtain_models
-from cosim.errors import CosimError
-from cosim.outputs.atomic import atomic_write_text
+from cosim.errors import CosimError, Interrupted
+from cosim.outputs.atomic import atomic_write_text, remove_leftovers, remove_stale_locks
+from cosim.outputs.ownership import describe_foreign, inspect_directory
 from cosim.outputs.results import dumps_json
 from cosim.sweep.aggregate import ConfigStats, aggregate
 from cosim.sweep.executors import Executor, make_executor
@@ -43,6 +47,7 @@ logger = logging.getLogger("cosim.sweep")
 
 MANIFEST = "manifest.json"
 RUNS = "runs"
+LOCK = ".lock"
 
 
 class SweepLockedError(CosimError):
@@ -68,6 +73,29 @@ class SweepIncompleteError(CosimError):
         super().__init__(
             f"{len(failures)} run(s) failed (re-run the sweep to retry them):\n{listed}"
         )
+
+
+class SweepInterrupted(Interrupted):
+    """SIGINT or SIGTERM stopped the sweep; finished runs are kept and a re-run resumes.
+
+    Attributes
+    ----------
+    finished, total : int
+        Runs of the plan published so far, and in all.
+    removed : bool
+        The sweep created ``DIR``, no run finished, and ``DIR`` was removed again.
+    """
+
+    def __init__(self, signum: int, finished: int, total: int, removed: bool) -> None:
+        what = (
+            "nothing written"
+            if removed
+            else f"{finished} of {total} runs finished, rerun to resume"
+        )
+        super().__init__(signum, what)
+        self.finished = finished
+        self.total = total
+        self.removed = removed
 
 
 @dataclass(frozen=True)
@@ -116,6 +144,7 @@ def manifest(plan: SweepPlan) -> dict[str, Any]:
     """The manifest content: the sweep's inputs and every run with its overrides."""
     spec = plan.spec
     return {
+        "written_by": "cosim sweep",
         "sweep": spec.name,
         "source": spec.source,
         "base": str(spec.base),
@@ -147,17 +176,13 @@ def manifest(plan: SweepPlan) -> dict[str, Any]:
 def clean_stale(runs_dir: Path) -> int:
     """Delete what interrupted runs left in ``runs_dir``; return how many entries.
 
-    Staging and replaced directories, and the runs' writer locks (``.<name>.lock``): the caller
-    holds the sweep's lock on the directory, so no live run can be writing here, and a lock
-    whose writer was killed may still name a process that has not been reaped yet.
+    Staging and replaced directories and writer locks (``.<name>.lock``) of writers that are
+    dead: the next run would remove them too, but a run that is already finished never looks.
+    A writer on another host (a Dask worker on a shared file system) cannot be judged from
+    here and is left alone; locks of earlier versions (a bare PID) are removed, since the
+    caller holds the sweep's lock on the directory.
     """
-    count = 0
-    for leftover in [*runs_dir.glob(".*.staging"), *runs_dir.glob(".*.old-*")]:
-        shutil.rmtree(leftover, ignore_errors=True)
-        count += 1
-    for lock in runs_dir.glob(".*.lock"):
-        lock.unlink(missing_ok=True)
-        count += 1
+    count = remove_leftovers(runs_dir) + remove_stale_locks(runs_dir, legacy_too=True)
     if count:
         logger.info("removed %d leftovers of interrupted runs in %s", count, runs_dir)
     return count
@@ -172,9 +197,10 @@ def sweep_lock(out_dir: Path) -> Iterator[None]:
         raise SweepOutputError(f"{out_dir} exists and is not a directory")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
+        handle = (out_dir / LOCK).open("w")
     except OSError as exc:
-        raise SweepOutputError(f"{out_dir}: cannot create the directory ({exc.strerror})") from None
-    with (out_dir / ".lock").open("w") as handle:
+        raise SweepOutputError(f"{out_dir}: cannot write there ({exc.strerror})") from None
+    with handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -185,21 +211,76 @@ def sweep_lock(out_dir: Path) -> Iterator[None]:
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-def check_same_sweep(plan: SweepPlan, out_dir: Path) -> None:
-    """Refuse to mix sweeps: an existing manifest must list exactly this plan's runs."""
+def read_sweep_manifest(out_dir: Path) -> dict[str, Any] | None:
+    """The manifest of the sweep in ``out_dir``, or None if there is none.
+
+    Raises
+    ------
+    SweepOutputError
+        ``out_dir`` holds files cosim did not write: a sweep writes only into a new or empty
+        directory, or one an earlier invocation of the same sweep wrote.
+    """
     path = out_dir / MANIFEST
-    if not path.is_file():
-        return
     try:
         old = json.loads(path.read_text(encoding="utf-8"))
-        old_runs = sorted(run["dir"] for run in old["runs"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise SweepOutputError(f"{path}: unreadable manifest ({exc})") from None
-    new_runs = sorted(str(Path(RUNS) / run.dir_name) for run in plan.runs)
-    if old_runs != new_runs:
+        if isinstance(old, dict) and {"sweep", "configurations", "runs"} <= set(old):
+            return old
+    except FileNotFoundError:
+        old = None
+    except (OSError, ValueError):
+        pass
+    if path.exists() or any(not is_own_entry(out_dir, entry) for entry in out_dir.iterdir()):
+        found = inspect_directory(out_dir)
+        found.foreign[:] = [f for f in found.foreign if f != LOCK]
+        raise SweepOutputError(
+            f"{out_dir} holds files cosim did not write ({describe_foreign(out_dir, found)}); "
+            "a sweep needs a new or empty directory, or one this sweep wrote: choose another --out"
+        )
+    return None
+
+
+def is_own_entry(out_dir: Path, entry: Path) -> bool:
+    """Whether ``entry`` of a directory without a manifest is what a starting sweep makes."""
+    if entry.name == LOCK:
+        return True
+    return entry.name == RUNS and entry.is_dir() and not any(entry.iterdir())
+
+
+def definition(content: dict[str, Any]) -> Any:
+    """What makes two manifests the same sweep: its configurations and seeds."""
+    return (
+        [(c["label"], list(c["overrides"])) for c in content["configurations"]],
+        list(content["seeds"]),
+    )
+
+
+def check_same_sweep(plan: SweepPlan, out_dir: Path) -> None:
+    """Refuse to mix sweeps: an existing manifest must define the same configurations and seeds.
+
+    Runs it lists under other keys (the code, the base scenario or the training data changed
+    since) are not reused: their directories have other names; a warning says so.
+    """
+    old = read_sweep_manifest(out_dir)
+    if old is None:
+        return
+    new = manifest(plan)
+    try:
+        same = definition(old) == definition(new)
+        old_runs = {run["dir"] for run in old["runs"]}
+    except (KeyError, TypeError) as exc:
+        raise SweepOutputError(f"{out_dir / MANIFEST}: unreadable manifest ({exc})") from None
+    if not same:
         raise SweepOutputError(
             f"{out_dir} holds another sweep ({old.get('sweep', '?')!r}, {len(old_runs)} runs; "
-            f"this one has {len(new_runs)} different ones): choose another --out"
+            f"this one has {len(new['runs'])} different ones): choose another --out"
+        )
+    stale = old_runs - {run["dir"] for run in new["runs"]}
+    if stale:
+        logger.warning(
+            "%d finished runs in %s were made by other code or inputs (another key): they are "
+            "not reused and are left where they are",
+            len(stale),
+            out_dir / RUNS,
         )
 
 
@@ -236,8 +317,8 @@ def execute_plan(
         Some runs raised; every other run is published.
     """
     runs_dir = out_dir / RUNS
-    runs_dir.mkdir(parents=True, exist_ok=True)
     check_same_sweep(plan, out_dir)
+    runs_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(runs_dir)
     atomic_write_text(out_dir / MANIFEST, dumps_json(manifest(plan)))
     todo = [
@@ -276,13 +357,53 @@ def summarise(plan: SweepPlan, out_dir: Path) -> tuple[list[ConfigStats], list[P
 def run_plan(
     plan: SweepPlan, out_dir: str | Path, executor: Executor, *, progress: bool = False
 ) -> SweepResult:
-    """Execute (resuming) and summarise an expanded sweep on a given executor."""
+    """Execute (resuming) and summarise an expanded sweep on a given executor.
+
+    Raises
+    ------
+    SweepInterrupted
+        SIGINT or SIGTERM (as ``KeyboardInterrupt``): the executor's workers are stopped,
+        finished runs kept.
+    """
     out = Path(out_dir) if str(out_dir).strip() else Path("")
     start = time.perf_counter()
+    created = bool(str(out).strip()) and not out.exists()
     with sweep_lock(out):
-        ran, skipped = execute_plan(plan, out, executor, progress=progress)
-        stats, files = summarise(plan, out)
+        try:
+            ran, skipped = execute_plan(plan, out, executor, progress=progress)
+            stats, files = summarise(plan, out)
+        except KeyboardInterrupt as exc:
+            removed = created and remove_if_unused(out)
+            finished = sum(is_finished(out / RUNS / run.dir_name) for run in plan.runs)
+            signum = getattr(exc, "signum", signal.SIGINT)
+            raise SweepInterrupted(signum, finished, len(plan.runs), removed) from None
+        except BaseException:
+            if created:
+                remove_if_unused(out)
+            raise
     return SweepResult(out, plan, ran, skipped, time.perf_counter() - start, stats, files)
+
+
+def remove_if_unused(out_dir: Path) -> bool:
+    """Remove a sweep directory this invocation created if no run in it finished.
+
+    Only what the sweep itself made goes (its lock, manifest and ``runs/`` holding nothing but
+    leftovers of unfinished runs); anything else keeps the directory. Returns whether it went.
+    """
+    runs = out_dir / RUNS
+    if runs.is_dir() and any(not p.name.startswith(".") for p in runs.iterdir()):
+        return False
+    if any(p.name not in (LOCK, MANIFEST, RUNS) for p in out_dir.iterdir()):
+        return False
+    shutil.rmtree(runs, ignore_errors=True)
+    (out_dir / MANIFEST).unlink(missing_ok=True)
+    (out_dir / LOCK).unlink(missing_ok=True)
+    try:
+        out_dir.rmdir()
+    except OSError:
+        return False
+    logger.info("removed %s: the sweep stopped before any run finished", out_dir)
+    return True
 
 
 def run_sweep(

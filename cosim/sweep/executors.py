@@ -2,9 +2,11 @@
 
 Each executor is a context manager whose :meth:`map_unordered` yields ``(index, outcome)`` as
 tasks finish, in completion order; ``outcome`` is the task's return value or the exception it
-raised (so one failing run does not stop the others). Leaving the context early (an error, or
-Ctrl-C) cancels the tasks not started; the pool waits for the ones in flight, which publish
-their results atomically or not at all.
+raised (so one failing run does not stop the others). Leaving the context on an error cancels
+the tasks not started and waits for the ones in flight, which publish their results atomically
+or not at all. Leaving it on SIGINT or SIGTERM (``KeyboardInterrupt``) also stops the workers:
+each unwinds the run it is in (deleting its staging directory) and exits, so no worker goes on
+with queued runs after the sweep has stopped.
 """
 
 from __future__ import annotations
@@ -13,12 +15,13 @@ import logging
 import multiprocessing
 import os
 import re
+import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from types import TracebackType
+from types import FrameType, TracebackType
 from typing import Any, Protocol, TypeVar
 
-from cosim.errors import CosimError
+from cosim.errors import CosimError, Interrupted
 
 logger = logging.getLogger(__name__)
 
@@ -85,6 +88,41 @@ class SerialExecutor:
                 yield i, exc
 
 
+WORKER_STOP_S = 10.0
+"""How long a stopped pool worker may take to unwind its run before it is killed (s)."""
+
+
+def worker_signals() -> None:
+    """Pool worker initializer: SIGINT and SIGTERM end the worker, unwinding a run first."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, on_worker_signal)
+
+
+def on_worker_signal(signum: int, frame: FrameType | None) -> None:
+    """Raise :class:`Interrupted` inside a task (so its ``finally`` clauses run), else exit.
+
+    Whether a task is running is read from the interrupted stack (a frame of :func:`guarded`),
+    not from a flag, so the handler keeps no state of its own.
+    """
+    while frame is not None:
+        if frame.f_code is guarded.__code__:
+            raise Interrupted(signum)
+        frame = frame.f_back
+    os._exit(128 + signum)
+
+
+def guarded(fn: Callable[[T], R], item: T) -> R:
+    """Run one task in a pool worker; after an interrupt has unwound it, end the worker.
+
+    Without this the pool's worker loop would report the interrupt as the task's error and
+    take the next queued task.
+    """
+    try:
+        return fn(item)
+    except Interrupted as exc:
+        os._exit(128 + exc.signum)
+
+
 class PoolExecutor:
     """A local process pool (``concurrent.futures``) with the ``forkserver`` start method.
 
@@ -110,17 +148,39 @@ class PoolExecutor:
             "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
         )
         self._pool = ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context(method)
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context(method),
+            initializer=worker_signals,
         )
         return self
 
     def __exit__(
         self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
-        if self._pool is not None:
-            # Runs in flight finish (and publish whole); those not started are dropped.
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        if self._pool is None:
+            return
+        if isinstance(exc, KeyboardInterrupt):
+            self.stop_workers()
+        # Otherwise runs in flight finish (and publish whole); those not started are dropped.
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
+
+    def stop_workers(self) -> None:
+        """SIGTERM every worker, wait for them to unwind their runs, kill any that hang."""
+        # ProcessPoolExecutor has no public way to stop its workers; its pid → process map is
+        # the one handle on them (stable since Python 3.2).
+        handles = list((getattr(self._pool, "_processes", None) or {}).values())
+        for process in handles:
+            if process.is_alive():
+                process.terminate()
+        for process in handles:
+            process.join(WORKER_STOP_S)
+            if process.is_alive():
+                logger.warning(
+                    "worker %s did not stop in %.0f s: killed", process.pid, WORKER_STOP_S
+                )
+                process.kill()
+                process.join()
 
     def map_unordered(
         self, fn: Callable[[T], R], items: Sequence[T]
@@ -129,7 +189,7 @@ class PoolExecutor:
         if self._pool is None:
             raise ExecutorError("use the executor as a context manager (with ... as executor)")
         futures: dict[Future[R], int] = {
-            self._pool.submit(fn, item): i for i, item in enumerate(items)
+            self._pool.submit(guarded, fn, item): i for i, item in enumerate(items)
         }
         for future in as_completed(futures):
             error = future.exception()

@@ -18,11 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import cosim
 from cosim.awareness.models import cache_key
 from cosim.config.awareness_section import AwarenessSection
 from cosim.config.overrides import apply_overrides
 from cosim.config.scenario import Scenario, load_scenario, read_toml, validate_table
 from cosim.errors import Problem, ScenarioError
+from cosim.outputs.ownership import MARKER
 from cosim.sweep.spec import SEED_KEY, SweepSpec
 
 UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
@@ -144,13 +146,39 @@ def configurations(spec: SweepSpec) -> list[Configuration]:
     return out
 
 
+RESULT_PACKAGES = ("cosim", "channel", "agents")
+"""Packages whose code makes a run's results (hashed into every run key)."""
+
+NOT_RESULT_CODE = ("cosim/sweep/", "cosim/cli.py", "cosim/__main__.py")
+"""Code that runs around the runs but does not change what one run writes."""
+
+
+@functools.lru_cache(maxsize=1)
+def results_code_digest() -> str:
+    """SHA-256 of the source of the code that makes a run's results (read once per process).
+
+    Any change to it (physics, models, outputs) changes every run key, so a resumed sweep never
+    mixes runs made by different code; editing the sweep machinery or the CLI does not.
+    """
+    root = Path(cosim.__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for package in RESULT_PACKAGES:
+        for path in sorted((root / package).rglob("*.py")):
+            name = path.relative_to(root).as_posix()
+            if not name.startswith(NOT_RESULT_CODE):
+                digest.update(name.encode())
+                digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def run_key(scenario: Scenario) -> str:
-    """SHA-256 of what a run's results depend on: the resolved scenario table (seed included).
+    """SHA-256 of what a run's results depend on: the resolved scenario table (seed included),
+    the cosim version and the code that makes results (:func:`results_code_digest`).
 
     The awareness paths are replaced by what they hold — the training scenario by the hash of
     its content and of the learning code (the model cache key), a model directory by the hash
     of its files — and the cache location is left out, so keys do not change when a checkout
-    moves, and do change when the training data would.
+    moves, and do change when the training data or the code would.
     """
     table = scenario.to_table()
     awareness = dict(table["awareness"])
@@ -164,7 +192,12 @@ def run_key(scenario: Scenario) -> str:
     else:
         awareness.pop("training", None)
         awareness.pop("model_dir", None)
-    text = json.dumps({**table, "awareness": awareness}, sort_keys=True, default=str)
+    content = {
+        "scenario": {**table, "awareness": awareness},
+        "cosim_version": cosim.__version__,
+        "code": results_code_digest(),
+    }
+    text = json.dumps(content, sort_keys=True, default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -181,9 +214,10 @@ def _training_digest(awareness: AwarenessSection, content_sha256: str) -> str:
 
 
 def directory_digest(directory: Path) -> str:
-    """SHA-256 of the names and bytes of the files in ``directory`` (not recursive)."""
+    """SHA-256 of the names and bytes of the files in ``directory`` (not recursive), without
+    cosim's list of them (:data:`~cosim.outputs.ownership.MARKER`, derived from the rest)."""
     digest = hashlib.sha256()
-    for path in sorted(p for p in directory.iterdir() if p.is_file()):
+    for path in sorted(p for p in directory.iterdir() if p.is_file() and p.name != MARKER):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()

@@ -258,4 +258,4 @@ def load_sweep(path: str | Path) -> SweepSpec:
         The file is missing, not TOML, or has unknown keys, an empty grid axis or bad seeds.
     """
     path = Path(path)
-    return validate_sweep_table(read_toml(path), path)
+    return validate_sweep_table(read_toml(path, allow_empty=True), path)

@@ -10,7 +10,6 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import pytest
@@ -30,32 +29,27 @@ from cosim.sweep.executors import SerialExecutor
 TABLES = ("aggregate.csv", "aggregate.md", "tables.md", "table_loss.csv", "table_roc_18mbps.csv")
 
 
-class FaultyExecutor:
-    """Serial execution that fails task ``fail_at`` and raises KeyboardInterrupt (as Ctrl-C
-    would) after ``stop_after`` tasks have completed."""
+class FaultyExecutor(SerialExecutor):
+    """The serial executor, with task ``fail_at`` failing as a lost worker would and a
+    KeyboardInterrupt (as Ctrl-C would raise) when task ``stop_after`` is due."""
 
     name = "faulty"
-    workers = 1
 
     def __init__(self, fail_at: int, stop_after: int) -> None:
         self.fail_at = fail_at
         self.stop_after = stop_after
 
-    def __enter__(self) -> FaultyExecutor:
-        return self
-
-    def __exit__(
-        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        return None
-
     def map_unordered(
         self, fn: Callable[[Any], Any], items: Sequence[Any]
     ) -> Iterator[tuple[int, Any]]:
-        for i, item in enumerate(items):
+        def task(i: int) -> Any:
             if i == self.stop_after:
                 raise KeyboardInterrupt
-            yield i, RuntimeError("worker lost") if i == self.fail_at else fn(item)
+            if i == self.fail_at:
+                raise RuntimeError("worker lost")
+            return fn(items[i])
+
+        return super().map_unordered(task, range(len(items)))
 
 
 def published(out_dir: Path) -> list[Path]:
