@@ -368,6 +368,8 @@ def run_plan(
     out = Path(out_dir) if str(out_dir).strip() else Path("")
     start = time.perf_counter()
     created = bool(str(out).strip()) and not out.exists()
+    if out.is_dir():
+        read_sweep_manifest(out)  # refuse a directory of user files before adding a lock to it
     with sweep_lock(out):
         try:
             ran, skipped = execute_plan(plan, out, executor, progress=progress)

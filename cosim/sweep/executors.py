@@ -102,13 +102,23 @@ def on_worker_signal(signum: int, frame: FrameType | None) -> None:
     """Raise :class:`Interrupted` inside a task (so its ``finally`` clauses run), else exit.
 
     Whether a task is running is read from the interrupted stack (a frame of :func:`guarded`),
-    not from a flag, so the handler keeps no state of its own.
+    not from a flag, so the handler keeps no state of its own. Further signals are ignored
+    from then on: on a terminal's Ctrl-C the worker gets SIGINT from the terminal and SIGTERM
+    from the stopping pool, and the second must not cut the first's clean-up short.
     """
+    for held in (signal.SIGINT, signal.SIGTERM):
+        # a Python no-op, not SIG_IGN: a signal already pending would be reported as "ignored
+        # due to race condition" if its handler were no longer a function
+        signal.signal(held, ignore_signal)
     while frame is not None:
         if frame.f_code is guarded.__code__:
             raise Interrupted(signum)
         frame = frame.f_back
     os._exit(128 + signum)
+
+
+def ignore_signal(signum: int, frame: FrameType | None) -> None:
+    """A signal handler that does nothing."""
 
 
 def guarded(fn: Callable[[T], R], item: T) -> R:
@@ -206,13 +216,16 @@ class DaskExecutor:
         (one thread each). Remote workers must import ``cosim`` and see the same file system.
     workers : int
         Worker processes of a local cluster (ignored for a remote scheduler).
+    connect_timeout_s : float
+        How long to try reaching a remote scheduler (s).
     """
 
     name = "dask"
 
-    def __init__(self, address: str, workers: int) -> None:
+    def __init__(self, address: str, workers: int, connect_timeout_s: float = 10.0) -> None:
         self.address = address
         self.workers = workers
+        self.connect_timeout_s = connect_timeout_s
         self._client: Any = None
         self._cluster: Any = None
 
@@ -233,7 +246,7 @@ class DaskExecutor:
                 )
                 self._client = Client(self._cluster)
             else:
-                self._client = Client(self.address, timeout="10s")
+                self._client = Client(self.address, timeout=f"{self.connect_timeout_s}s")
                 self.workers = len(self._client.scheduler_info().get("workers", {})) or 1
         except (OSError, ValueError) as exc:
             self.close()
