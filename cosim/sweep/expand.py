@@ -160,7 +160,11 @@ def results_code_digest() -> str:
     Any change to it (physics, models, outputs) changes every run key, so a resumed sweep never
     mixes runs made by different code; editing the sweep machinery or the CLI does not.
     """
-    root = Path(cosim.__file__).resolve().parents[1]
+    return code_digest(Path(cosim.__file__).resolve().parents[1])
+
+
+def code_digest(root: Path) -> str:
+    """SHA-256 of the result-making ``*.py`` files under ``root`` (names and bytes)."""
     digest = hashlib.sha256()
     for package in RESULT_PACKAGES:
         for path in sorted((root / package).rglob("*.py")):

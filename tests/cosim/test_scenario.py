@@ -38,7 +38,7 @@ def test_every_shipped_scenario_validates(path: Path) -> None:
 
 
 def test_defaults_reproduce_the_paper(tmp_path: Path) -> None:
-    scenario = load_scenario(write(tmp_path, ""))
+    scenario = load_scenario(write(tmp_path, "[scenario]\n"))  # an empty file is refused
     assert scenario.radio.frequency_hz == 5.9e9
     assert scenario.radio.tx_power_dbm == 20.0
     assert scenario.traffic.frame_bytes == 74
@@ -91,12 +91,16 @@ def test_parameter_of_a_model_not_chosen(tmp_path: Path) -> None:
 
 
 def test_overrides_are_validated_like_file_keys(tmp_path: Path) -> None:
-    path = write(tmp_path, "")
+    path = write(tmp_path, "[radio]\n")
     scenario = load_scenario(path, ["channel.k_factor=0", "radio.data_rate_mbps=27"])
     assert scenario.channel.params["fading"]["k_factor"] == 0
     assert scenario.radio.data_rate_mbps == 27.0
     found = problems(path, ("radio.data_rate=27",))
     assert "did you mean 'data_rate_mbps'" in found["radio.data_rate"]
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, ["radio.tx_power_dbm=99", "radio.tx_power_dbm=98"], seed=-1)
+    origins = {p.key: p.origin for p in info.value.problems}
+    assert origins == {"radio.tx_power_dbm": "--set", "scenario.seed": "--seed"}
 
 
 def test_malformed_and_missing_files(tmp_path: Path) -> None:

@@ -15,15 +15,17 @@ from typing import Any
 import pytest
 from sweep_files import ROOT, summaries
 
+from cosim.outputs.owners import Owner
 from cosim.sweep import (
     SweepIncompleteError,
+    SweepInterrupted,
     SweepLockedError,
     SweepResult,
     expand,
     load_sweep,
     run_plan,
 )
-from cosim.sweep.execute import sweep_lock
+from cosim.sweep.execute import clean_stale, sweep_lock
 from cosim.sweep.executors import SerialExecutor
 
 TABLES = ("aggregate.csv", "aggregate.md", "tables.md", "table_loss.csv", "table_roc_18mbps.csv")
@@ -52,6 +54,28 @@ class FaultyExecutor(SerialExecutor):
         return super().map_unordered(task, range(len(items)))
 
 
+def dead_pid() -> int:
+    finished = subprocess.Popen(["true"])
+    finished.wait()
+    return finished.pid
+
+
+def test_leftovers_of_live_writers_and_other_hosts_are_kept(tmp_path: Path) -> None:
+    """On a shared file system (Dask), another host's PIDs cannot be judged from here."""
+    me = Owner.current()
+    live = [
+        f".a.{me.token()}.abcdefgh.staging",
+        f".b.{Owner('other-host', dead_pid(), 1).token()}.abcdefgh.staging",
+    ]
+    dead = [f".c.{Owner(me.host, dead_pid(), 1).token()}.abcdefgh.staging", ".d.abcdefgh.staging"]
+    for name in live + dead:
+        (tmp_path / name).mkdir()
+    (tmp_path / ".b.lock").write_text(Owner("other-host", 1, 1).to_json())
+    (tmp_path / ".c.lock").write_text(Owner(me.host, dead_pid(), 1).to_json())
+    assert clean_stale(tmp_path) == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*live, ".b.lock"])
+
+
 def published(out_dir: Path) -> list[Path]:
     """Run directories visible under their final name."""
     return [p for p in (out_dir / "runs").iterdir() if not p.name.startswith(".")]
@@ -73,14 +97,20 @@ def test_failure_and_interrupt_then_resume(
     plan = expand(load_sweep(small_sweep_file))
     out = tmp_path / "out"
     # run 1 fails, runs 0 and 2 finish, then Ctrl-C: nothing is aggregated
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(SweepInterrupted) as interrupted:
         run_plan(plan, out, FaultyExecutor(fail_at=1, stop_after=3))
+    assert (interrupted.value.finished, interrupted.value.total) == (2, 8)
+    assert interrupted.value.what == "2 of 8 runs finished, rerun to resume"
     assert sorted(summaries(out)) == sorted([plan.runs[0].dir_name, plan.runs[2].dir_name])
     assert not (out / "aggregate.csv").exists()
-    # what a killed worker leaves (a staging directory, its writer lock naming a live process)
-    # is cleaned; a failing run is reported
+    # what killed workers leave (staging directories of this and an earlier version, writer
+    # locks of a dead process and of an earlier version naming a live one) is cleaned; a
+    # failing run is reported
+    dead = Owner(Owner.current().host, dead_pid(), 1)
     (out / "runs" / f".{plan.runs[4].dir_name}.x1y2.staging").mkdir()
+    (out / "runs" / f".{plan.runs[3].dir_name}.{dead.token()}.abcdefgh.staging").mkdir()
     (out / "runs" / f".{plan.runs[5].dir_name}.lock").write_text(str(os.getpid()))
+    (out / "runs" / f".{plan.runs[6].dir_name}.lock").write_text(dead.to_json())
     with pytest.raises(SweepIncompleteError) as info:
         run_plan(plan, out, FaultyExecutor(fail_at=0, stop_after=99))
     assert [name for name, _ in info.value.failures] == [plan.runs[1].dir_name]

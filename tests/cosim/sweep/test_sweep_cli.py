@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import importlib
 import shutil
 from pathlib import Path
 
 import pytest
-from sweep_files import EMERGENCY, MODEL_CACHE, SCENARIOS, SMALL_SWEEP, write_sweep
+from sweep_files import EMERGENCY, MODEL_CACHE, ROOT, SCENARIOS, SMALL_SWEEP, write_sweep
 
 from cosim.cli import main
-from cosim.sweep import expand, load_sweep
+from cosim.sweep import ExecutorError, expand, load_sweep, run_plan
+from cosim.sweep.executors import DaskExecutor, SerialExecutor
+
+expand_module = importlib.import_module("cosim.sweep.expand")  # the package exports expand()
 
 ONE_RUN = SMALL_SWEEP.replace("seeds = 2", "seeds = 1").replace(
     "channel.k_factor = [0, 3]\nradio.data_rate_mbps = [18, 27]", "channel.k_factor = [3]"
@@ -82,3 +86,64 @@ def test_run_keys_do_not_depend_on_where_the_files_are(tmp_path: Path) -> None:
     )
     changed = expand(load_sweep(moved / "sweep.toml"))
     assert changed.runs[0].key != there.runs[0].key  # other training data: other results
+
+
+def test_a_directory_of_user_files_is_refused_untouched(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write_sweep(tmp_path, ONE_RUN)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("x")
+    code, _, err = run_cli(["sweep", str(path), "--out", str(mine), "--workers", "1"], capsys)
+    assert code == 2
+    assert err == (
+        f"error: {mine} holds files cosim did not write (thesis.tex); a sweep needs a new or "
+        "empty directory, or one this sweep wrote: choose another --out\n"
+    )
+    assert sorted(p.name for p in mine.iterdir()) == ["thesis.tex"]  # not even a lock
+
+
+def test_an_unreachable_scheduler_leaves_no_directory(tmp_path: Path) -> None:
+    plan = expand(load_sweep(write_sweep(tmp_path, ONE_RUN)))
+    out = tmp_path / "new"
+    executor = DaskExecutor("tcp://127.0.0.1:1", 1, connect_timeout_s=0.5)
+    with pytest.raises(ExecutorError, match="cannot reach the Dask scheduler"):
+        run_plan(plan, out, executor)
+    assert not out.exists()
+
+
+def test_runs_of_other_code_are_never_reused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    path = write_sweep(tmp_path, ONE_RUN)
+    out = tmp_path / "out"
+    first = run_plan(expand(load_sweep(path)), out, SerialExecutor())
+    assert (first.ran, first.skipped) == (1, 0)
+    monkeypatch.setattr(expand_module, "results_code_digest", lambda: "other code")
+    plan = expand(load_sweep(path))
+    assert plan.runs[0].key != first.plan.runs[0].key
+    second = run_plan(plan, out, SerialExecutor())
+    assert (second.ran, second.skipped) == (1, 0)  # the same sweep, rerun: not refused
+    assert "made by other code or inputs" in caplog.text
+
+
+def test_the_code_digest_covers_what_makes_results(tmp_path: Path) -> None:
+    files = {
+        "cosim/net/medium.py": "a",
+        "cosim/sweep/tables.py": "b",
+        "cosim/cli.py": "c",
+        "channel/fading.py": "d",
+        "agents/kalman.py": "e",
+    }
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    before = expand_module.code_digest(tmp_path)
+    for name in files:
+        (tmp_path / name).write_text(files[name] + " changed")
+        changed = expand_module.code_digest(tmp_path) != before
+        assert changed == (name not in ("cosim/sweep/tables.py", "cosim/cli.py")), name
+        (tmp_path / name).write_text(files[name])
+    assert expand_module.code_digest(tmp_path) == before
+    assert expand_module.results_code_digest() == expand_module.code_digest(ROOT)
