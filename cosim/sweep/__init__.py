@@ -2,7 +2,8 @@
 
 Entry point: :func:`run_sweep`. The pieces: :mod:`~cosim.sweep.spec` (sweep files),
 :mod:`~cosim.sweep.expand` (configurations, runs, keys), :mod:`~cosim.sweep.executors`,
-:mod:`~cosim.sweep.execute` (resumable execution), :mod:`~cosim.sweep.aggregate` (mean and CI),
+:mod:`~cosim.sweep.execute` (resumable execution), :mod:`~cosim.sweep.directory` (whose a
+`DIR` is, its lock and leftovers), :mod:`~cosim.sweep.aggregate` (mean and CI),
 :mod:`~cosim.sweep.tables` and :mod:`~cosim.sweep.figures`.
 """
 
