@@ -236,6 +236,10 @@ class DaskExecutor:
             raise ExecutorError(
                 'Dask is not installed: pip install "dask[distributed]" (cosim[distributed])'
             ) from None
+        verbose = logging.getLogger("cosim").getEffectiveLevel() <= logging.INFO
+        if not verbose:  # set here: importing distributed resets its loggers to INFO
+            # its warnings are about its own housekeeping (e.g. a slow worker killed on close)
+            logging.getLogger("distributed").setLevel(logging.ERROR)
         try:
             if self.address == "local":
                 self._cluster = LocalCluster(
@@ -243,6 +247,9 @@ class DaskExecutor:
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=None,
+                    # the workers' own logs (e.g. a heartbeat failing while the cluster closes
+                    # on Ctrl-C); a task's error comes back through its future either way
+                    silence_logs=logging.WARNING if verbose else logging.CRITICAL,
                 )
                 self._client = Client(self._cluster)
             else:
