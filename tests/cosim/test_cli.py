@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 from pathlib import Path
 
 import pytest
 
-from cosim.cli import main
+from cosim.cli import main, reported_interrupt
+from cosim.errors import Interrupted
+from cosim.outputs.atomic import staged_directory
 
 ROOT = Path(__file__).resolve().parents[2]
 PARKED = ROOT / "scenarios" / "parked_pair.toml"
@@ -226,3 +229,22 @@ def test_run_writes_results_and_refuses_to_overwrite(
     assert out_dir.stat().st_mode & 0o777 == 0o777 & ~mask
     assert {(p.stat().st_mode & 0o777) for p in out_dir.iterdir()} == {0o666 & ~mask}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]  # no staging, lock or .old
+
+
+def test_an_interrupt_says_whether_the_results_were_published(tmp_path: Path) -> None:
+    """Publishing holds signals, so an interrupt lands before it (nothing) or after it (all)."""
+    out = tmp_path / "res"
+    with pytest.raises(Interrupted) as info, reported_interrupt(out):
+        raise KeyboardInterrupt
+    assert (info.value.signum, info.value.what) == (signal.SIGINT, f"nothing written to {out}")
+    with pytest.raises(Interrupted) as info, reported_interrupt(out):
+        with staged_directory(out) as staging:
+            (staging / "summary.json").write_text("{}")
+        raise Interrupted(signal.SIGTERM)
+    assert (info.value.signum, info.value.what) == (signal.SIGTERM, f"results written to {out}")
+
+
+def test_the_command_restores_the_signal_handlers(capsys: pytest.CaptureFixture[str]) -> None:
+    before = [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)]
+    assert run_cli(["channels"], capsys)[0] == 0
+    assert [signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)] == before
