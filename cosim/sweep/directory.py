@@ -10,6 +10,7 @@ from __future__ import annotations
 import fcntl
 import json
 import logging
+import re
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -26,6 +27,8 @@ logger = logging.getLogger("cosim.sweep")
 MANIFEST = "manifest.json"
 RUNS = "runs"
 LOCK = ".lock"
+TEMP_FILE = re.compile(r"\.[^/]+\.[a-z0-9_]+\.tmp")
+"""A temporary file of :func:`~cosim.outputs.atomic.atomic_write_bytes` (``.NAME.<random>.tmp``)."""
 
 
 class SweepLockedError(CosimError):
@@ -136,10 +139,20 @@ def read_sweep_manifest(out_dir: Path) -> dict[str, Any] | None:
 
 
 def is_own_entry(out_dir: Path, entry: Path) -> bool:
-    """Whether ``entry`` of a directory without a manifest is what a starting sweep makes."""
-    if entry.name == LOCK:
+    """Whether ``entry`` of a directory without a manifest is what a starting sweep makes
+    (its lock, an empty ``runs/``, the manifest's temporary file if it was killed writing it)."""
+    if entry.name == LOCK or TEMP_FILE.fullmatch(entry.name):
         return True
     return entry.name == RUNS and entry.is_dir() and not any(entry.iterdir())
+
+
+def remove_temp_files(out_dir: Path) -> int:
+    """Remove temporary files of atomic writes killed half-way (only the sweep, which holds
+    the directory's lock, writes here)."""
+    found = [p for p in out_dir.iterdir() if TEMP_FILE.fullmatch(p.name) and p.is_file()]
+    for path in found:
+        path.unlink(missing_ok=True)
+    return len(found)
 
 
 def definition(content: dict[str, Any]) -> Any:

@@ -39,6 +39,7 @@ from cosim.sweep.directory import (
     manifest,
     read_sweep_manifest,
     remove_if_unused,
+    remove_temp_files,
     sweep_lock,
 )
 from cosim.sweep.executors import Executor, make_executor
@@ -182,6 +183,7 @@ def execute_plan(
     check_same_sweep(plan, out_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(runs_dir)
+    remove_temp_files(out_dir)
     atomic_write_text(out_dir / MANIFEST, dumps_json(manifest(plan)))
     todo = [
         RunTask(run.dir_name, run.scenario, runs_dir / run.dir_name)

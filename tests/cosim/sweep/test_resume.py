@@ -111,6 +111,7 @@ def test_failure_and_interrupt_then_resume(
     (out / "runs" / f".{plan.runs[3].dir_name}.{dead.token()}.abcdefgh.staging").mkdir()
     (out / "runs" / f".{plan.runs[5].dir_name}.lock").write_text(str(os.getpid()))
     (out / "runs" / f".{plan.runs[6].dir_name}.lock").write_text(dead.to_json())
+    (out / ".aggregate.csv.k3j4h5g6.tmp").write_text("half")  # an atomic write killed half-way
     with pytest.raises(SweepIncompleteError) as info:
         run_plan(plan, out, FaultyExecutor(fail_at=0, stop_after=99))
     assert [name for name, _ in info.value.failures] == [plan.runs[1].dir_name]
@@ -118,6 +119,7 @@ def test_failure_and_interrupt_then_resume(
     result = run_plan(plan, out, SerialExecutor())
     assert (result.ran, result.skipped) == (1, 7)
     assert_same_as_uninterrupted(out, serial_sweep)
+    assert not list(out.glob(".*.tmp"))
 
 
 def test_killed_sweep_resumes_to_the_same_tables(
