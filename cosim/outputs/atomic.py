@@ -259,7 +259,7 @@ def make_staging(final: Path) -> Path:
 
 @contextmanager
 def staged_directory(
-    final: Path, *, force: bool = False, keep_existing: bool = False
+    final: Path, *, force: bool = False, keep_existing: bool = False, owned: bool = False
 ) -> Iterator[Path]:
     """Yield an empty staging directory; on success it replaces ``final`` in one step.
 
@@ -277,6 +277,9 @@ def staged_directory(
     keep_existing : bool
         For caches, where any complete copy is as good as another: if ``final`` holds results
         when the body ends, or another process is writing it, keep that and drop the new copy.
+    owned : bool
+        ``final`` is a place only cosim writes (an entry of the model cache, named by its
+        key): with ``force`` it is replaced whatever it holds, e.g. to rebuild a corrupt entry.
 
     Raises
     ------
@@ -298,7 +301,7 @@ def staged_directory(
     try:
         if lock is not None:
             remove_leftovers(final.parent, final.name)
-        if not keep_existing:
+        if not keep_existing and not (owned and force):
             check_replaceable(final, force=force)
         try:
             staging = make_staging(final)

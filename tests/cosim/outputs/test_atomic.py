@@ -310,3 +310,15 @@ def test_process_start_tells_processes_apart() -> None:
     assert process_start(os.getpid()) == Owner.current().start > 0
     assert process_start(dead_pid()) is None
     assert not Owner.current().is_dead() and Owner("h", dead_pid(), 0).is_dead() is False
+
+
+def test_an_owned_place_is_replaced_whatever_it_holds(tmp_path: Path) -> None:
+    """A cache entry cosim named by its key, corrupted: rebuilt with force, refused without."""
+    final = tmp_path / "cache-entry"
+    final.mkdir()
+    (final / "manifest.json").write_text("{corrupt")
+    with pytest.raises(OutputExistsError), staged_directory(final, owned=True):
+        pytest.fail("the body must not run")
+    with staged_directory(final, force=True, owned=True) as staging:
+        (staging / "manifest.json").write_text("{}")
+    assert entries(final) == [MARKER, "manifest.json"]
