@@ -91,8 +91,8 @@ def lock_path(final: Path) -> Path:
 
 
 def destination(final: Path) -> Path:
-    """``final`` made absolute and checked: it needs a name, and must not hold the current
-    directory (replacing it would pull the directory out from under the shell).
+    """``final`` made absolute (a symlink followed) and checked: it needs a name, and must not
+    hold the current directory (replacing it would pull the directory out from under the shell).
 
     Raises
     ------
@@ -100,6 +100,8 @@ def destination(final: Path) -> Path:
         ``final`` is ``/``, the current directory or one of its parents, or not a directory.
     """
     absolute = Path(os.path.abspath(final))
+    if absolute.is_symlink():  # replace what it points to, not the link (which would be left)
+        absolute = absolute.resolve()
     if not absolute.name:
         raise OutputDirectoryError(f"{final}: cannot write results over the root directory")
     cwd = Path.cwd()

@@ -322,3 +322,14 @@ def test_an_owned_place_is_replaced_whatever_it_holds(tmp_path: Path) -> None:
     with staged_directory(final, force=True, owned=True) as staging:
         (staging / "manifest.json").write_text("{}")
     assert entries(final) == [MARKER, "manifest.json"]
+
+
+def test_a_symlinked_destination_is_replaced_where_it_points(tmp_path: Path) -> None:
+    target = tmp_path / "disk" / "out"
+    write_results(target, {"old.txt": "old"})
+    link = tmp_path / "out"
+    link.symlink_to(target)
+    with staged_directory(link, force=True) as staging:
+        (staging / "new.txt").write_text("new")
+    assert link.is_symlink() and entries(target) == [MARKER, "new.txt"]
+    assert entries(tmp_path) == ["disk", "out"] and entries(tmp_path / "disk") == ["out"]
