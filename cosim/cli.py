@@ -203,15 +203,17 @@ def reported_interrupt(out: Path) -> Iterator[None]:
     """Turn an interrupt of a command writing ``out`` into one that says what it left there.
 
     The results are published in one rename with signals held (``signals_deferred``), so
-    ``out`` is either as before or complete: compare its list of files before and after.
+    ``out`` is either as before or complete; a published ``out`` is a new directory (another
+    inode) holding cosim's list of files.
     """
     from cosim.outputs.ownership import MARKER
 
-    def state() -> str | None:
+    def state() -> tuple[int, int] | None:
         try:
-            return (out / MARKER).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
+            info = out.stat()
+        except OSError:
             return None
+        return (info.st_dev, info.st_ino) if (out / MARKER).is_file() else None
 
     before = state()
     try:
@@ -219,11 +221,8 @@ def reported_interrupt(out: Path) -> Iterator[None]:
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", signal.SIGINT)
         after = state()
-        what = (
-            f"results written to {out}"
-            if after not in (None, before)
-            else (f"nothing written to {out}")
-        )
+        published = after is not None and after != before
+        what = f"results written to {out}" if published else f"nothing written to {out}"
         raise Interrupted(signum, what) from None
 
 

@@ -242,6 +242,14 @@ def test_an_interrupt_says_whether_the_results_were_published(tmp_path: Path) ->
             (staging / "summary.json").write_text("{}")
         raise Interrupted(signal.SIGTERM)
     assert (info.value.signum, info.value.what) == (signal.SIGTERM, f"results written to {out}")
+    with pytest.raises(Interrupted) as info, reported_interrupt(out):  # the same bytes again
+        with staged_directory(out, force=True) as staging:
+            (staging / "summary.json").write_text("{}")
+        raise KeyboardInterrupt
+    assert info.value.what == f"results written to {out}"
+    with pytest.raises(Interrupted) as info, reported_interrupt(out):
+        raise KeyboardInterrupt
+    assert info.value.what == f"nothing written to {out}"
 
 
 def test_the_command_restores_the_signal_handlers(capsys: pytest.CaptureFixture[str]) -> None:
