@@ -246,7 +246,7 @@ class DaskExecutor:
                     n_workers=self.workers,
                     threads_per_worker=1,
                     processes=True,
-                    dashboard_address=None,
+                    dashboard_address=":0",  # a free port: 8787 may be taken
                     # the workers' own logs (e.g. a heartbeat failing while the cluster closes
                     # on Ctrl-C); a task's error comes back through its future either way
                     silence_logs=logging.WARNING if verbose else logging.CRITICAL,

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from cosim.sweep.execute import clean_stale
+
 ROOT = Path(__file__).resolve().parents[2]
 PARKED = ROOT / "scenarios" / "parked_pair.toml"
 
@@ -116,18 +118,24 @@ def published(out: Path) -> list[str]:
 
 
 @pytest.mark.parametrize(
-    ("signum", "group", "code"), [(signal.SIGTERM, False, 143), (signal.SIGINT, True, 130)]
+    ("signum", "group", "executor", "code"),
+    [
+        (signal.SIGTERM, False, ["--workers", "2"], 143),
+        (signal.SIGINT, True, ["--workers", "2"], 130),
+        (signal.SIGTERM, False, ["--workers", "2", "--dask", "local"], 143),
+    ],
+    ids=["pool-sigterm", "pool-ctrl-c", "dask-sigterm"],
 )
 def test_an_interrupted_sweep_stops_its_workers_and_can_resume(
-    tmp_path: Path, signum: int, group: bool, code: int
+    tmp_path: Path, signum: int, group: bool, executor: list[str], code: int
 ) -> None:
     """SIGTERM to the sweep alone, or SIGINT to its whole process group as a terminal's Ctrl-C
-    sends it: the pool's workers stop at once instead of going on with queued runs."""
+    sends it: the workers stop at once instead of going on with queued runs."""
+    if "--dask" in executor:
+        pytest.importorskip("distributed")
     path = sweep_file(tmp_path, 20.0)
     out = tmp_path / "out"
-    child = start(
-        ["sweep", str(path), "--out", str(out), "--workers", "2", "--no-progress"], tmp_path
-    )
+    child = start(["sweep", str(path), "--out", str(out), *executor, "--no-progress"], tmp_path)
     wait_for(lambda: len(published(out)) >= 1, child, "finished run")
     if group:
         os.killpg(child.pid, signum)
@@ -140,9 +148,14 @@ def test_an_interrupted_sweep_stops_its_workers_and_can_resume(
     assert 1 <= len(done) < 6
     time.sleep(1.0)
     assert published(out) == done  # nothing goes on running and publishing
-    assert hidden(out / "runs") == []  # the runs in flight removed their staging directories
     for run in done:
         assert (out / "runs" / run / "summary.json").is_file()
+    if "--dask" not in executor:
+        assert hidden(out / "runs") == []  # the runs in flight removed their staging
+    # Dask's nanny may kill a worker before its run has unwound: what it leaves belongs to a
+    # dead process, which the next invocation removes
+    clean_stale(out / "runs")
+    assert hidden(out / "runs") == []
 
 
 def test_a_sweep_interrupted_before_any_run_finished_leaves_no_directory(tmp_path: Path) -> None:
