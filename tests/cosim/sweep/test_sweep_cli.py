@@ -48,10 +48,12 @@ def test_out_must_be_a_directory(tmp_path: Path, capsys: pytest.CaptureFixture[s
     path = write_sweep(tmp_path, ONE_RUN)
     a_file = tmp_path / "file"
     a_file.write_text("x")
-    for out in (str(a_file), str(a_file / "sub"), ""):
+    for out in (str(a_file), str(a_file / "sub"), "", "/", "/proc/cosim-nowhere/out"):
         code, _, err = run_cli(["sweep", str(path), "--out", out, "--workers", "1"], capsys)
         assert code == 2, (out, err)
         assert "error: " in err and "Traceback" not in err
+        if out:  # (an empty one is argparse's, with its usage)
+            assert err.startswith("error: ") and len(err.strip().splitlines()) == 1, err
 
 
 def test_a_directory_holds_one_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
