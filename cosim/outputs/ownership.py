@@ -138,20 +138,30 @@ def read_marker(directory: Path) -> dict[str, dict[str, Any]] | None:
 
 
 def inspect_directory(directory: Path) -> Inspection:
-    """Classify ``directory`` (which exists): may ``--force`` replace it?"""
-    names, empty = relative_files(directory)
-    empty_dirs = [f"{d}/" for d in empty]
-    if not names and not empty_dirs:
+    """Classify ``directory`` (which exists): may ``--force`` replace it?
+
+    Only a marked directory is walked in depth; any other is judged by its top level (so that
+    ``--out ~`` does not walk a home directory): its subdirectories are named, not listed.
+    """
+    top = sorted(directory.iterdir())
+    if not top:
         return Inspection("empty")
     listed = read_marker(directory)
     if listed is not None:
-        foreign = sorted([n for n in names if n != MARKER and n not in listed] + empty_dirs)
+        names, empty = relative_files(directory)
+        foreign = sorted(
+            [n for n in names if n != MARKER and n not in listed] + [f"{d}/" for d in empty]
+        )
         changed = [n for n in names if n in listed and not same_file(directory / n, listed[n])]
         kind = "cosim" if not foreign and not changed else "foreign"
         return Inspection(kind, foreign, changed)
-    if not empty_dirs and (is_legacy_run(directory, names) or is_legacy_models(directory, names)):
+    shown = [f"{p.name}/" if p.is_dir() and not p.is_symlink() else p.name for p in top]
+    files = [p.name for p in top if p.is_file() and not p.is_symlink()]
+    if len(files) == len(top) and (
+        is_legacy_run(directory, files) or is_legacy_models(directory, files)
+    ):
         return Inspection("legacy")
-    return Inspection("foreign", sorted(names + empty_dirs))
+    return Inspection("foreign", shown)
 
 
 def same_file(path: Path, entry: dict[str, Any]) -> bool:
