@@ -293,14 +293,21 @@ def staged_directory(
     """
     shown = final
     final = destination(final)
+    lock: Path | None = None
+    staging: Path | None = None
+    # Signals are held until the lock and the staging directory exist and the clean-up that
+    # removes them is armed: an interrupt in between would leave them behind.
+    holding = signals_deferred()
+    holding.__enter__()
+    held = True
     try:
-        final.parent.mkdir(parents=True, exist_ok=True)
-        lock = try_lock(final)
-    except OSError as exc:
-        raise OutputDirectoryError(f"{shown}: cannot write there ({exc.strerror})") from None
-    if lock is None and not keep_existing:
-        raise OutputExistsError(busy_message(shown, lock_path(final)))
-    try:
+        try:
+            final.parent.mkdir(parents=True, exist_ok=True)
+            lock = try_lock(final)
+        except OSError as exc:
+            raise OutputDirectoryError(f"{shown}: cannot write there ({exc.strerror})") from None
+        if lock is None and not keep_existing:
+            raise OutputExistsError(busy_message(shown, lock_path(final)))
         if lock is not None:
             remove_leftovers(final.parent, final.name)
         if not keep_existing and not (owned and force):
@@ -309,20 +316,24 @@ def staged_directory(
             staging = make_staging(final)
         except OSError as exc:
             raise OutputDirectoryError(f"{shown}: cannot write there ({exc.strerror})") from None
-        try:
-            yield staging
-            if keep_existing and (lock is None or has_results(final)):
-                shutil.rmtree(staging, ignore_errors=True)
-                return
-            atomic_write_text(staging / MARKER, marker_text(staging))
-            with signals_deferred():
-                publish(staging, final)
-        except BaseException:
+        held = False
+        holding.__exit__(None, None, None)  # a signal held so far is raised here
+        yield staging
+        if keep_existing and (lock is None or has_results(final)):
             shutil.rmtree(staging, ignore_errors=True)
-            raise
+            return
+        atomic_write_text(staging / MARKER, marker_text(staging))
+        with signals_deferred():
+            publish(staging, final)
+    except BaseException:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+        raise
     finally:
         if lock is not None:
             lock.unlink(missing_ok=True)
+        if held:
+            holding.__exit__(None, None, None)
 
 
 @contextmanager

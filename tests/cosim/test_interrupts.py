@@ -17,6 +17,7 @@ from cosim.sweep.execute import clean_stale
 
 ROOT = Path(__file__).resolve().parents[2]
 PARKED = ROOT / "scenarios" / "parked_pair.toml"
+PROGRESS = "INFO cosim.progress"
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 
@@ -61,7 +62,7 @@ def session_processes(sid: int) -> list[int]:
 
 
 def finish(child: subprocess.Popen[str]) -> tuple[int, list[str]]:
-    """Wait for ``child``; its exit code and stderr lines (stdout must be empty: no report).
+    """Wait for ``child``; its exit code and stderr lines but progress (stdout must be empty).
 
     Fails if any of its processes outlive it.
     """
@@ -78,7 +79,9 @@ def finish(child: subprocess.Popen[str]) -> tuple[int, list[str]]:
         os.killpg(child.pid, signal.SIGKILL)
     assert not left, f"processes left running after cosim exited: {left}"
     assert out == ""
-    return child.returncode, err.strip().splitlines()
+    # progress lines (one per finished sweep run off a terminal) are not messages of the end
+    lines = [line for line in err.strip().splitlines() if not line.startswith(PROGRESS)]
+    return child.returncode, lines
 
 
 def hidden(directory: Path) -> list[str]:
