@@ -165,6 +165,8 @@ def parse_params(items: Sequence[str]) -> dict[str, object]:
     """``["k=3", "name=x"]`` → ``{"k": 3, "name": "x"}``: TOML values, bare words as strings."""
     import tomllib
 
+    from channel.errors import ChannelParameterError
+
     params: dict[str, object] = {}
     for item in items:
         key, sep, text = item.partition("=")
@@ -278,6 +280,7 @@ def run_command(argv: Sequence[str] | None) -> int:
 
 def dispatch(args: argparse.Namespace) -> int:
     """Run the chosen sub-command."""
+    from channel.errors import ChannelParameterError
     from cosim import api
 
     if args.command == "channels":
