@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
+from cosim.net.cbr import cbr_columns, cbr_summary
 from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
-from cosim.outputs.cbr_stats import cbr_table, channel_busy_ratios
 from cosim.outputs.distance_stats import distance_table
 from cosim.outputs.plots import plot_communication
 from cosim.outputs.scale_plots import plot_scale
@@ -74,6 +74,15 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
     }
     if not aggregates.exact_delays:
         summary["delay_percentiles"] = {"method": "histogram", "bin_s": aggregates.delay_bin_s}
+    busy = sim.channel_busy()
+    if busy is not None:
+        ratios, busy_time_s = busy
+        summary["channel_busy_ratio"] = cbr_summary(ratios, sim.names)
+        elapsed_s = max(sim.env.now, 1e-12)
+        summary["carrier_sense_busy"] = {
+            name: {"busy_s": float(t), "fraction": float(t) / elapsed_s}
+            for name, t in zip(sim.names, busy_time_s.tolist(), strict=True)
+        }
     if done.bank is not None:
         metrics, _ = done.bank.evaluate()
         summary["detection"] = metrics
@@ -110,9 +119,10 @@ def write_run(
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
     distances = distance_table(outputs.aggregates)
     write_csv(out_dir / "distance_bins.csv", distances)
-    ratios = channel_busy_ratios(sim)
+    busy = sim.channel_busy()
+    ratios = None if busy is None else busy[0]
     if ratios is not None:
-        write_csv(out_dir / "cbr.csv", cbr_table(ratios, sim.names))
+        write_csv(out_dir / "cbr.csv", with_names(cbr_columns(ratios), sim.names, "station"))
     if plots:
         if not outputs.large and outputs.frames_format != "none":
             plot_communication(
@@ -158,3 +168,13 @@ def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) ->
     if plots:
         plot_theta(curves, sim.names, sim.scenario.awareness.threshold, out_dir)
         plot_roc(curves, sim.names, out_dir)
+
+
+def with_names(columns: Mapping[str, Any], names: tuple[str, ...], key: str) -> dict[str, Any]:
+    """Columns with a ``name`` column after the index column ``key``."""
+    out: dict[str, Any] = {}
+    for col, values in columns.items():
+        out[col] = values
+        if col == key:
+            out["name"] = np.asarray([names[int(i)] for i in values], dtype=object)
+    return out

@@ -262,4 +262,4 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> SweepSpec:
         The file is missing, not TOML, or has unknown keys, an empty grid axis or bad seeds.
     """
     path = Path(path)
-    return validate_sweep_table(apply_overrides(read_toml(path), overrides), path)
+    return validate_sweep_table(apply_overrides(read_toml(path, allow_empty=True), overrides), path)
