@@ -151,9 +151,11 @@ def plot_cbr(ratios: NDArray[np.float64], path: Path) -> Path:
         m, q = ecdf(ratios.mean(axis=1))
         ax.step(m, q, where="post", lw=1.2, ls="--", color="k", label="mean of each station")
         ax.legend(loc="lower right", fontsize=8)
+        # CBR spans [0, 1], but a light load sits near 0: the axis ends just past the largest
+        ax.set_xlim(0, min(1.0, max(1.1 * float(ratios.max()), 1e-4)))
     else:
         ax.text(0.5, 0.5, "run shorter than one window", ha="center", transform=ax.transAxes)
-    ax.set_xlim(0, 1)
+        ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.02)
     ax.set_xlabel("channel busy ratio")
     ax.set_ylabel("fraction ≤ x")
