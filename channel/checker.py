@@ -29,6 +29,7 @@ import numpy as np
 
 from channel.errors import ChannelParameterError
 from channel.link_state import LinkState
+from channel.reception import as_reception_model
 from channel.registry import STAGES, build, resolve
 from channel.stages import LinkBatch, is_link_fading
 
@@ -348,12 +349,12 @@ def _check_post_reception(report: CheckReport, fresh: Callable[[], Any]) -> None
 
 
 def _check_reception(report: CheckReport, fresh: Callable[[], Any]) -> None:
-    model = fresh()
-    # version 2 (rate_sensitivity_dbm) or version 1 (sync_threshold_dbm, adapted by the medium)
-    level = getattr(model, "rate_sensitivity_dbm", None) or model.sync_threshold_dbm
-    sync = float(level(6.0))
-    if not np.isfinite(sync):
-        report.errors.append(f"{level.__name__}(6) = {sync}, expected a finite dBm value")
+    model = as_reception_model(fresh())  # a version-1 plug-in is checked through its adapter
+    sensitivity = float(model.rate_sensitivity_dbm(6.0))
+    if not np.isfinite(sensitivity):
+        report.errors.append(
+            f"rate_sensitivity_dbm(6) = {sensitivity}, expected a finite dBm value"
+        )
     for n in (1, MANY):
         power = np.linspace(-100.0, -60.0, n)
         out = model.decide(power, np.zeros(n), 6.0, 100, _rng(SEED))

@@ -25,7 +25,7 @@ from channel.errors import ChannelParameterError, UnknownModelError
 from channel.fading import NakagamiFading, NoFading, RayleighFading, RicianFading
 from channel.gilbert_elliott import GilbertElliott, NoPostReception, PostReceptionModel
 from channel.path_loss import FriisPathLoss, LogDistancePathLoss, TwoRayGroundPathLoss
-from channel.protocols import FadingModel, PathLossModel, ReceptionModel
+from channel.protocols import FadingModel, PathLossModel, ReceptionModel, ReceptionModelV1
 from channel.reception import SinrReception, ThresholdReception, as_reception_model
 from channel.shadowing import LogNormalShadowing, NoShadowing
 from channel.stages import LinkFadingModel, ShadowingModel
@@ -37,10 +37,13 @@ _PROTOCOLS: dict[str, tuple[tuple[type, tuple[str, ...]], ...]] = {
     "path_loss": ((PathLossModel, ("gain_db",)),),
     "shadowing": ((ShadowingModel, ("link_shadow_db",)),),
     "fading": ((FadingModel, ("power_gain",)), (LinkFadingModel, ("link_power_gain",))),
-    "reception": ((ReceptionModel, ("rate_sensitivity_dbm|sync_threshold_dbm", "decide")),),
+    "reception": (
+        (ReceptionModel, ("rate_sensitivity_dbm", "decide")),
+        (ReceptionModelV1, ("sync_threshold_dbm", "decide")),
+    ),
     "post_reception": ((PostReceptionModel, ("link_losses",)),),
 }
-"""Stage → the Protocol versions it accepts, each with its methods (v1 first; ``a|b``: either)."""
+"""Stage → the Protocol versions it accepts, each with its methods (v1 first)."""
 
 _REGISTRY: dict[str, dict[str, type]] = {
     "path_loss": {
@@ -87,11 +90,7 @@ def _did_you_mean(word: str, candidates: list[str]) -> str:
 def _missing_methods(stage: str, cls: type) -> list[str]:
     """Methods ``cls`` lacks for the closest Protocol version of ``stage`` (empty if one fits)."""
     missing = [
-        [
-            m
-            for m in methods
-            if not any(callable(getattr(cls, alt, None)) for alt in m.split("|"))
-        ]
+        [m for m in methods if not callable(getattr(cls, m, None))]
         for _, methods in _PROTOCOLS[stage]
     ]
     return min(missing, key=len)

@@ -195,7 +195,7 @@ class LinkTable:
                 np.maximum(dist, self._min_distance_m),
                 self._freq_hz,
             )
-            gains = (dist, np.asarray(checked("path_loss", model, gain, self._n), dtype=np.float64))
+            gains = (dist, checked("path_loss", model, gain, self._n))
             self._gains[sender] = gains
         dist, gain_db = gains
         mean_dbm = gain_db + tx_power_dbm

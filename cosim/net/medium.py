@@ -28,7 +28,7 @@ from channel.reception import as_reception_model
 from cosim.net.cbr import CBR_THRESHOLD_DBM, CBR_WINDOW_S, BusyRatioTracker
 from cosim.net.frames import Frame, FrameSubscriber, IndexArray
 from cosim.net.links import FadingRows, LinkTable, SenderLinks, fading_rows
-from cosim.net.on_air import PRO, SEN, OnAirState, combine_causes
+from cosim.net.on_air import SEN, OnAirState, combine_causes
 from cosim.net.phy import airtime_s
 
 logger = logging.getLogger(__name__)
@@ -36,6 +36,7 @@ logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
 
 _NONE: IndexArray = np.zeros(0, dtype=np.intp)
+_PRO = np.int8(LossCause.PRO)
 
 
 class MediumConfigError(ValueError):
@@ -68,6 +69,11 @@ class MacListener(Protocol):
         ...
 
 
+PostReception = Callable[[int, IndexArray], NDArray[np.bool_]]
+"""``lost(sender, receivers)``: a post-reception stage's losses of one frame (True = lost), stepped
+once per frame at its end; a decoded frame it loses is recorded as ``PRO``."""
+
+
 class CarrierSense(NamedTuple):
     """Carrier-sense state of one station now (:meth:`Medium.carrier_sense`).
 
@@ -88,10 +94,6 @@ class CarrierSense(NamedTuple):
     window_s: float
     idle_since_s: float
 
-
-PostReception = Callable[[int, IndexArray], NDArray[np.bool_]]
-"""``lost(sender, receivers)``: a post-reception stage's losses of one frame (True = lost), stepped
-once per frame at its end; a decoded frame it loses is recorded as ``PRO``."""
 
 DeliverCallback = Callable[[Frame, int, float], Any]
 """``on_deliver(frame, receiver_index, rx_time_s)``, called at ``rx_time_s``."""
@@ -177,9 +179,9 @@ class Medium:
         on_deliver: DeliverCallback | None = None,
         wants_deliveries: Callable[[], bool] | None = None,
         period_x_m: float | None = None,
+        post_reception: PostReception | None = None,
         cbr_window_s: float = CBR_WINDOW_S,
         cbr_threshold_dbm: float = CBR_THRESHOLD_DBM,
-        post_reception: PostReception | None = None,
     ) -> None:
         power = np.asarray(tx_power_dbm, dtype=np.float64)
         if power.ndim != 1 or power.size == 0 or not np.all(np.isfinite(power)):
@@ -444,7 +446,7 @@ class Medium:
             lost = self._post_reception(s, cand) & decoded
             if np.count_nonzero(lost):
                 cause = np.array(cause, dtype=np.int8)
-                cause[lost] = PRO
+                cause[lost] = _PRO
                 decoded = decoded & ~lost
 
         if self.subscribers:

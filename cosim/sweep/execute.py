@@ -9,28 +9,40 @@ Layout of ``DIR``::
 
 A run is finished iff its ``summary.json`` exists: :func:`cosim.api.run` publishes the whole
 directory with one rename, so an interrupted sweep leaves finished runs and, at worst, staging
-directories (``runs/.*.staging``), which the next invocation deletes. Only one sweep may write a
-``DIR`` at a time (an advisory lock on ``DIR/.lock``).
+directories (``runs/.*.staging``) of dead writers, which the next invocation deletes. Only one
+sweep may write a ``DIR`` at a time (an advisory lock on ``DIR/.lock``), ``DIR`` must be new,
+empty or this sweep's, and a new ``DIR`` in which no run finished is removed again when the
+sweep fails or is interrupted.
 """
 
 from __future__ import annotations
 
-import fcntl
 import json
 import logging
-import shutil
+import signal
 import time
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from cosim.awareness.models import obtain_models
-from cosim.errors import CosimError
+from cosim.errors import CosimError, Interrupted
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.results import dumps_json
 from cosim.sweep.aggregate import ConfigStats, aggregate
+from cosim.sweep.directory import (
+    MANIFEST,
+    RUNS,
+    SweepLockedError,
+    SweepOutputError,
+    check_same_sweep,
+    clean_stale,
+    manifest,
+    read_sweep_manifest,
+    remove_if_unused,
+    remove_temp_files,
+    sweep_lock,
+)
 from cosim.sweep.executors import Executor, make_executor
 from cosim.sweep.expand import SweepPlan, expand
 from cosim.sweep.figures import write_figures
@@ -41,16 +53,17 @@ from cosim.sweep.task import RunTask, TaskOutcome, is_finished, run_task
 
 logger = logging.getLogger("cosim.sweep")
 
-MANIFEST = "manifest.json"
-RUNS = "runs"
-
-
-class SweepLockedError(CosimError):
-    """Another sweep is writing the same output directory."""
-
-
-class SweepOutputError(CosimError):
-    """The output directory cannot hold this sweep (not a directory, or another sweep's)."""
+__all__ = [
+    "SweepIncompleteError",
+    "SweepInterrupted",
+    "SweepLockedError",
+    "SweepOutputError",
+    "SweepResult",
+    "clean_stale",
+    "run_plan",
+    "run_sweep",
+    "sweep_lock",
+]
 
 
 class SweepIncompleteError(CosimError):
@@ -68,6 +81,29 @@ class SweepIncompleteError(CosimError):
         super().__init__(
             f"{len(failures)} run(s) failed (re-run the sweep to retry them):\n{listed}"
         )
+
+
+class SweepInterrupted(Interrupted):
+    """SIGINT or SIGTERM stopped the sweep; finished runs are kept and a re-run resumes.
+
+    Attributes
+    ----------
+    finished, total : int
+        Runs of the plan published so far, and in all.
+    removed : bool
+        The sweep created ``DIR``, no run finished, and ``DIR`` was removed again.
+    """
+
+    def __init__(self, signum: int, finished: int, total: int, removed: bool) -> None:
+        what = (
+            "nothing written"
+            if removed
+            else f"{finished} of {total} runs finished, rerun to resume"
+        )
+        super().__init__(signum, what)
+        self.finished = finished
+        self.total = total
+        self.removed = removed
 
 
 @dataclass(frozen=True)
@@ -112,97 +148,6 @@ class SweepResult:
         return "\n".join(lines)
 
 
-def manifest(plan: SweepPlan) -> dict[str, Any]:
-    """The manifest content: the sweep's inputs and every run with its overrides."""
-    spec = plan.spec
-    return {
-        "sweep": spec.name,
-        "source": spec.source,
-        "base": str(spec.base),
-        "seeds": list(spec.seeds),
-        "observer": spec.observer,
-        "observed": spec.observed,
-        "configurations": [
-            {
-                "label": c.label,
-                "reference": c.reference,
-                "axes": {k: v for k, v in c.axis_values},
-                "overrides": list(c.overrides),
-            }
-            for c in plan.configurations
-        ],
-        "runs": [
-            {
-                "dir": str(Path(RUNS) / run.dir_name),
-                "configuration": run.config.label,
-                "seed": run.seed,
-                "key": run.key,
-                "overrides": list(run.overrides),
-            }
-            for run in plan.runs
-        ],
-    }
-
-
-def clean_stale(runs_dir: Path) -> int:
-    """Delete what interrupted runs left in ``runs_dir``; return how many entries.
-
-    Staging and replaced directories, and the runs' writer locks (``.<name>.lock``): the caller
-    holds the sweep's lock on the directory, so no live run can be writing here, and a lock
-    whose writer was killed may still name a process that has not been reaped yet.
-    """
-    count = 0
-    for leftover in [*runs_dir.glob(".*.staging"), *runs_dir.glob(".*.old-*")]:
-        shutil.rmtree(leftover, ignore_errors=True)
-        count += 1
-    for lock in runs_dir.glob(".*.lock"):
-        lock.unlink(missing_ok=True)
-        count += 1
-    if count:
-        logger.info("removed %d leftovers of interrupted runs in %s", count, runs_dir)
-    return count
-
-
-@contextmanager
-def sweep_lock(out_dir: Path) -> Iterator[None]:
-    """Hold an exclusive advisory lock on ``out_dir/.lock`` (refuse if another sweep holds it)."""
-    if not str(out_dir).strip():
-        raise SweepOutputError("--out: expected a directory path, got an empty one")
-    if out_dir.exists() and not out_dir.is_dir():
-        raise SweepOutputError(f"{out_dir} exists and is not a directory")
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise SweepOutputError(f"{out_dir}: cannot create the directory ({exc.strerror})") from None
-    with (out_dir / ".lock").open("w") as handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise SweepLockedError(f"{out_dir}: another sweep is writing this directory") from None
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-
-
-def check_same_sweep(plan: SweepPlan, out_dir: Path) -> None:
-    """Refuse to mix sweeps: an existing manifest must list exactly this plan's runs."""
-    path = out_dir / MANIFEST
-    if not path.is_file():
-        return
-    try:
-        old = json.loads(path.read_text(encoding="utf-8"))
-        old_runs = sorted(run["dir"] for run in old["runs"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise SweepOutputError(f"{path}: unreadable manifest ({exc})") from None
-    new_runs = sorted(str(Path(RUNS) / run.dir_name) for run in plan.runs)
-    if old_runs != new_runs:
-        raise SweepOutputError(
-            f"{out_dir} holds another sweep ({old.get('sweep', '?')!r}, {len(old_runs)} runs; "
-            f"this one has {len(new_runs)} different ones): choose another --out"
-        )
-
-
 def prepare_models(plan: SweepPlan) -> None:
     """Train or load the awareness models once, in this process, before any worker starts."""
     seen: set[str] = set()
@@ -236,9 +181,10 @@ def execute_plan(
         Some runs raised; every other run is published.
     """
     runs_dir = out_dir / RUNS
-    runs_dir.mkdir(parents=True, exist_ok=True)
     check_same_sweep(plan, out_dir)
+    runs_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(runs_dir)
+    remove_temp_files(out_dir)
     atomic_write_text(out_dir / MANIFEST, dumps_json(manifest(plan)))
     todo = [
         RunTask(run.dir_name, run.scenario, runs_dir / run.dir_name)
@@ -276,12 +222,32 @@ def summarise(plan: SweepPlan, out_dir: Path) -> tuple[list[ConfigStats], list[P
 def run_plan(
     plan: SweepPlan, out_dir: str | Path, executor: Executor, *, progress: bool = False
 ) -> SweepResult:
-    """Execute (resuming) and summarise an expanded sweep on a given executor."""
+    """Execute (resuming) and summarise an expanded sweep on a given executor.
+
+    Raises
+    ------
+    SweepInterrupted
+        SIGINT or SIGTERM (as ``KeyboardInterrupt``): the executor's workers are stopped,
+        finished runs kept.
+    """
     out = Path(out_dir) if str(out_dir).strip() else Path("")
     start = time.perf_counter()
+    created = bool(str(out).strip()) and not out.exists()
+    if out.is_dir():
+        read_sweep_manifest(out)  # refuse a directory of user files before adding a lock to it
     with sweep_lock(out):
-        ran, skipped = execute_plan(plan, out, executor, progress=progress)
-        stats, files = summarise(plan, out)
+        try:
+            ran, skipped = execute_plan(plan, out, executor, progress=progress)
+            stats, files = summarise(plan, out)
+        except KeyboardInterrupt as exc:
+            removed = created and remove_if_unused(out)
+            finished = sum(is_finished(out / RUNS / run.dir_name) for run in plan.runs)
+            signum = getattr(exc, "signum", signal.SIGINT)
+            raise SweepInterrupted(signum, finished, len(plan.runs), removed) from None
+        except BaseException:
+            if created:
+                remove_if_unused(out)
+            raise
     return SweepResult(out, plan, ran, skipped, time.perf_counter() - start, stats, files)
 
 
