@@ -112,7 +112,9 @@ def load_config(directory: Path, config: HighwayConfig) -> ConfigResult:
         drops += int(bins["lost_queue_full"].sum())
         cbr_path = seed / "cbr.csv"
         if cbr_path.exists():
-            cbrs.append(float(np.nanmean(_read_csv(cbr_path)["mean"])))
+            table = _read_csv(cbr_path)
+            # per station and window (``cbr``), or per station (``mean`` over its windows)
+            cbrs.append(float(np.nanmean(table["cbr"] if "cbr" in table else table["mean"])))
     samples = np.vstack(pdrs)
     lo, hi = t_interval(samples)
     return ConfigResult(

@@ -37,7 +37,9 @@ def _write_run(directory: Path, rng: np.random.Generator, m: ModelResult) -> Non
             got, sen, rxb, pro, col = counts[k]
             w.writerow([lo[k], lo[k] + 25, ROWS, got, sen, rxb, pro, col, 0, 0])
     with (directory / "cbr.csv").open("w", newline="") as fh:
-        fh.write("station,name,windows,mean\n0,v0,10,0.1\n1,v1,10,0.08\n")
+        fh.write(
+            "window_start_s,station,name,cbr\n0,0,v0,0.1\n0,1,v1,0.07\n0.1,0,v0,0.1\n0.1,1,v1,0.09\n"
+        )
 
 
 @pytest.mark.skipif(not REFERENCE.exists(), reason="shared/ reference data not beside the clone")
