@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         write_report(args.results, args.write, figures, args.reference, tuple(beside), notes)
         return 0
     except CosimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        sys.stderr.write(f"error: {exc}\n")
         return 2
 
 

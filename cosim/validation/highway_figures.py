@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import matplotlib
 
@@ -16,8 +16,8 @@ import numpy as np
 
 from cosim.outputs.plots import save_figure
 
-if TYPE_CHECKING:
-    from cosim.validation.highway_report import Compared
+Compared = Any
+"""A :class:`cosim.validation.highway_report.Compared` (not imported: that module imports this)."""
 
 CAUSE_COLOURS = {"sen": "tab:gray", "rxb": "tab:orange", "pro": "tab:green", "col": "tab:red"}
 
