@@ -20,6 +20,8 @@ class Aggregate(StrEnum):
     """Σ_i w_i θ_i with the particles' prior weights: the expected distance."""
     MINIMUM = "minimum"
     """min_i θ_i: the best-matching particle (what public code of this line does)."""
+    MAP = "map"
+    """θ of the particle with the largest posterior weight (the maximum a posteriori one)."""
 
 
 def bhattacharyya_distance(
@@ -59,10 +61,22 @@ def hellinger_distance(
     return hellinger_from_bhattacharyya(bhattacharyya_distance(mean1, cov1, mean2, cov2))
 
 
-def aggregate(theta: FloatArray, weights: FloatArray, method: Aggregate) -> float:
-    """Combine per-particle θ (n,) with normalised weights (n,) into one value."""
+def aggregate(
+    theta: FloatArray,
+    weights: FloatArray,
+    method: Aggregate,
+    posterior_weights: FloatArray | None = None,
+) -> float:
+    """Combine per-particle θ (n,) with normalised prior weights (n,) into one value.
+
+    ``posterior_weights`` (n,) pick the particle of :attr:`Aggregate.MAP` (the prior weights
+    when omitted); ties go to the lowest index.
+    """
     if method is Aggregate.MINIMUM:
         return float(np.min(theta))
+    if method is Aggregate.MAP:
+        w = weights if posterior_weights is None else posterior_weights
+        return float(theta[int(np.argmax(w))])
     return float(np.dot(weights, theta))
 
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.abnormality import Aggregate, hellinger_from_bhattacharyya, symmetric_kl
+from agents.abnormality import Aggregate, aggregate, hellinger_from_bhattacharyya, symmetric_kl
 from agents.kalman import joseph_position_update
 from agents.learning.model import DBNModel
 
@@ -64,9 +64,10 @@ class MJPFConfig:
 
     Attributes
     ----------
-    obs_noise_scale : float
-        When ``obs_noise_var`` is None, R = obs_noise_scale · diag(model.innovation_var): the
-        observation likelihood is that many times wider than the training one-step errors.
+    obs_noise_scale : float or (d,) sequence
+        When ``obs_noise_var`` is None, R = obs_noise_scale · diag(model.innovation_var) (one
+        scale, or one per column): the observation likelihood is that many times wider than the
+        training one-step errors.
         R is also the spread of p(Z | X) in θ, so it sets the scale of "normal": for a
         consistent filter E[D_B] ≈ d / (8 · obs_noise_scale).
     obs_noise_var : float or (d,) sequence or None
@@ -88,7 +89,7 @@ class MJPFConfig:
         :class:`PositionNoise`); the rate blocks are always the word's own.
     """
 
-    obs_noise_scale: float = 10.0
+    obs_noise_scale: float | tuple[float, ...] = 10.0
     obs_noise_var: float | tuple[float, ...] | None = None
     extra_process_pos_var: float | tuple[float, ...] | None = None
     resample_threshold: float = 0.5
@@ -123,6 +124,10 @@ class StepResult:
     effective_sample_size : float
         ``1 / Σ w²`` after the update, before resampling.
     resampled : bool
+    log_likelihood : float
+        One-step predictive log density ln p(ẑ_k | ẑ_<k) = ln Σ_i w_i N(ẑ_k; Hμ_i⁻, S_i) of the
+        normalised observation, nats (NaN when not observed or at initialisation). Summed over
+        a held-out normal run it scores how well the filter's settings predict normal driving.
     """
 
     step: int
@@ -135,6 +140,7 @@ class StepResult:
     discrete_abnormality: float
     effective_sample_size: float
     resampled: bool
+    log_likelihood: float = float("nan")
 
 
 class MJPF:
@@ -165,7 +171,8 @@ class MJPF:
             raise MJPFError(f"expected resample_threshold in [0, 1], got {cfg.resample_threshold}")
         d = model.n_columns
         if cfg.obs_noise_var is None:
-            r_diag = cfg.obs_noise_scale * np.asarray(model.innovation_var, dtype=np.float64)
+            scale = np.broadcast_to(np.asarray(cfg.obs_noise_scale, dtype=np.float64), (d,))
+            r_diag = scale * np.asarray(model.innovation_var, dtype=np.float64)
         else:
             r_diag = np.broadcast_to(np.asarray(cfg.obs_noise_var, dtype=np.float64), (d,))
         if np.any(r_diag <= 0.0):
@@ -369,10 +376,10 @@ class MJPF:
             pu.prior_logdet + self._obs_logdet
         )
         theta_i = hellinger_from_bhattacharyya(np.maximum(0.25 * maha + log_term[pos_inv], 0.0))
-        if self.config.aggregate is Aggregate.MINIMUM:
-            theta = float(np.min(theta_i))
-        else:
-            theta = float(prior_w @ theta_i)
+        theta_w = self.log_weights + loglik
+        top = float(np.max(theta_w))
+        log_pred = top + float(np.log(np.sum(np.exp(theta_w - top))))
+        theta = aggregate(theta_i, prior_w, self.config.aggregate, posterior_weights=theta_w)
 
         predicted_words = np.bincount(new_words, weights=prior_w, minlength=nw).astype(np.float64)
         support = self._normalise_log(self._word_log_support(zn))
@@ -400,7 +407,7 @@ class MJPF:
         self.weights, self.log_weights = w, log_w
         return StepResult(
             self.step_index, self.step_index * self.dt_s, True, predicted, updated, word,
-            theta, discrete, ess, bool(resampled),
+            theta, discrete, ess, bool(resampled), log_pred,
         )  # fmt: skip
 
     def particle_position_covs(self) -> FloatArray:
@@ -486,6 +493,8 @@ class RunResult:
     predicted_state, updated_state : (T, 2d) float arrays, raw units (and per second)
     word : (T,) int array
     theta, discrete_abnormality : (T,) float arrays (NaN where not observed / initialising)
+    log_likelihood : (T,) float array
+        One-step predictive log density of each normalised observation (NaN likewise).
     """
 
     observed: NDArray[np.bool_]
@@ -494,6 +503,7 @@ class RunResult:
     word: IntArray
     theta: FloatArray
     discrete_abnormality: FloatArray
+    log_likelihood: FloatArray
 
 
 def run(
@@ -529,5 +539,6 @@ def run(
         "word": np.array([r.word for r in results], dtype=np.int64),
         "theta": np.array([r.theta for r in results]),
         "discrete_abnormality": np.array([r.discrete_abnormality for r in results]),
+        "log_likelihood": np.array([r.log_likelihood for r in results]),
     }
     return RunResult(**fields)

@@ -170,6 +170,7 @@ class DBNModel:
         payload["checksum"] = np.asarray(_checksum(self.arrays()))
         fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
         try:
+            os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; model files are shared like any
             with os.fdopen(fd, "wb") as handle:
                 np.savez(handle, allow_pickle=False, **payload)
                 handle.flush()
@@ -210,8 +211,12 @@ class DBNModel:
             raise
         except ModelFormatError:
             raise
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-            raise ModelFormatError(f"{path}: unreadable or corrupt model file ({exc})") from exc
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            # numpy's own message may advise allow_pickle, never right for an untrusted file
+            raise ModelFormatError(
+                f"{path}: unreadable or corrupt model file (not an npz of plain arrays); "
+                "delete it and learn the models again (cosim train)"
+            ) from None
         if _checksum(arrays) != stored:
             raise ModelFormatError(f"{path}: checksum mismatch, the file is corrupt")
         try:
@@ -222,6 +227,13 @@ class DBNModel:
             raise
         except (TypeError, ValueError) as exc:
             raise ModelFormatError(f"{path}: inconsistent model arrays ({exc})") from exc
+
+
+def _umask() -> int:
+    """The process's file-creation mask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _checksum(arrays: dict[str, np.ndarray]) -> str:

@@ -52,6 +52,10 @@ class TrainConfig:
     process_floor_pos_var, process_floor_rate_var : float
         Diagonal floor of each word's process noise Q, position block (normalised²) and rate block
         ((1/s)²).
+    innovation_floor_var : float
+        Added to the training one-step error variance stored as ``innovation_var``, normalised².
+        Only a guard against a zero variance: it must stay far below the errors (a floor of
+        1e-5 is a 0.12 m standard deviation on a 38 m track, three times the carts' errors).
     column_names : sequence of str, optional
         Names of the observed columns (default c0, c1, ...).
     """
@@ -66,6 +70,7 @@ class TrainConfig:
     derivative_cov_floor_var: float = 1e-4
     process_floor_pos_var: float = 1e-5
     process_floor_rate_var: float = 1e-4
+    innovation_floor_var: float = 1e-10
     column_names: Sequence[str] | None = None
 
     def __post_init__(self) -> None:
@@ -80,6 +85,7 @@ class TrainConfig:
             "derivative_cov_floor_var",
             "process_floor_pos_var",
             "process_floor_rate_var",
+            "innovation_floor_var",
         ):
             if not getattr(self, name) > 0.0:
                 raise LearningError(f"expected {name} > 0, got {getattr(self, name)}")
@@ -90,6 +96,44 @@ def _features(
 ) -> FloatArray:
     parts = [w * x for w, x in zip(weights, (states, rates_unit), strict=True) if w > 0.0]
     return np.hstack(parts)
+
+
+@dataclass(frozen=True)
+class TrainingFeatures:
+    """What the two GNGs cluster, from one training series (T - 1 rows each).
+
+    Attributes
+    ----------
+    states : (T - 1, d) float array
+        Null-force filtered states X, normalised units.
+    rates : (T - 1, d) float array
+        Derivatives Ẋ, normalised units per second.
+    state_features, derivative_features : (T - 1, m) float arrays
+        The weighted feature vectors of the state and the derivative GNG.
+    """
+
+    states: FloatArray
+    rates: FloatArray
+    state_features: FloatArray
+    derivative_features: FloatArray
+
+
+def training_features(
+    observations: FloatArray, dt_s: float, config: TrainConfig
+) -> TrainingFeatures:
+    """Normalise, null-force filter and weight one raw series (T, d) as :func:`train` does."""
+    raw = check_observations(observations, min_rows=3)
+    z = fit_bounds(raw).normalise(raw)
+    nf = null_force_filter(z, config.null_force_process_var, config.null_force_obs_var)
+    states = nf.states[1:]
+    rates = nf.innovations[1:] / dt_s
+    rates_unit = fit_bounds(rates).normalise(rates)
+    return TrainingFeatures(
+        states=states,
+        rates=rates,
+        state_features=_features(states, rates_unit, config.state_feature_weights),
+        derivative_features=_features(states, rates_unit, config.derivative_feature_weights),
+    )
 
 
 def train(
@@ -121,15 +165,9 @@ def train(
         raise LearningError(f"expected {d} column names, got {len(names)}")
 
     bounds = fit_bounds(raw)
-    z = bounds.normalise(raw)
-    nf = null_force_filter(z, config.null_force_process_var, config.null_force_obs_var)
-    states = nf.states[1:]
-    rates = nf.innovations[1:] / dt_s
-
-    rate_bounds = fit_bounds(rates)
-    rates_unit = rate_bounds.normalise(rates)
-    state_feat = _features(states, rates_unit, config.state_feature_weights)
-    deriv_feat = _features(states, rates_unit, config.derivative_feature_weights)
+    features = training_features(raw, dt_s, config)
+    states, rates = features.states, features.rates
+    state_feat, deriv_feat = features.state_features, features.derivative_features
 
     state_cb = fit_gng(state_feat, config.state_gng, rng)
     deriv_cb = fit_gng(deriv_feat, config.derivative_gng, rng)
@@ -170,5 +208,5 @@ def train(
         transition=transition_matrix(words.of_sample, n_w),
         word_mean_dwell_steps=mean_dwell_steps(words.of_sample, n_w),
         innovation_var=one_step_error_var(rates, words.of_sample, control, dt_s)
-        + config.process_floor_pos_var,
+        + config.innovation_floor_var,
     )

@@ -2,16 +2,22 @@
 
 Training follows the paper: the training scenario (perimeter monitoring) is simulated and every
 vehicle's own sensor series is learned into one switching DBN; every vehicle then holds all of
-them (eqDBN). A model set is a directory of ``<vehicle>.npz`` files plus ``manifest.json``.
+them (eqDBN). A model set is a directory of ``<vehicle>.npz`` files, ``heldout.npz`` (every
+vehicle's observations in the held-out normal run: the training scenario with seed +
+``awareness.heldout_seed_offset``, which the threshold rules and the calibration need) and
+``manifest.json``. Model sets written before the held-out run existed (set version 1) load; a
+threshold rule that needs the held-out run then fails with a message naming the version.
 Models learned on demand are cached under a key of everything they depend on, so a second run
-does not retrain and a changed training scenario does.
+does not retrain and a changed training scenario does; a corrupt cache entry is rebuilt.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,6 +45,9 @@ from cosim.outputs.atomic import atomic_write_text, staged_directory
 logger = logging.getLogger(__name__)
 
 MANIFEST = "manifest.json"
+HELDOUT = "heldout.npz"
+SET_VERSION = 2
+"""Version of the model-set layout: 1 = models only, 2 = models + held-out normal run."""
 
 
 @dataclass(frozen=True)
@@ -54,12 +63,25 @@ class ModelSet:
         Observation columns (names from :data:`cosim.config.scenario.OBSERVABLE`).
     origin : str
         ``"trained"``, ``"cache"`` or ``"model_dir"``: where this run got them from.
+    heldout : tuple of (T, 4) float arrays, or None
+        Every vehicle's raw observations (all four columns) in the held-out normal run; None
+        for a set written before it existed.
+    heldout_seed : int
+        Seed of the held-out run (-1 when there is none).
+    set_version : int
+        Layout version the set was read from (:data:`SET_VERSION` when written now).
+    source : str
+        Where the set was read from (empty when just trained).
     """
 
     names: tuple[str, ...]
     models: tuple[DBNModel, ...]
     columns: tuple[str, ...]
     origin: str
+    heldout: tuple[np.ndarray, ...] | None = None
+    heldout_seed: int = -1
+    set_version: int = SET_VERSION
+    source: str = ""
 
     def column_indices(self) -> list[int]:
         """Indices of :attr:`columns` in the kernel's observation vector."""
@@ -82,6 +104,12 @@ def training_series(training: Scenario) -> dict[str, np.ndarray]:
     return {name: sim.samples.observations(i)[1] for i, name in enumerate(sim.names)}
 
 
+def heldout_scenario(training: Scenario, offset: int) -> Scenario:
+    """The held-out normal run: the training scenario with seed + ``offset``."""
+    section = dataclasses.replace(training.scenario, seed=training.scenario.seed + offset)
+    return dataclasses.replace(training, scenario=section)
+
+
 def train_models(training: Scenario, awareness: AwarenessSection) -> ModelSet:
     """Learn one DBN per vehicle of ``training`` with the learning keys of ``awareness``."""
     config = train_config(awareness)
@@ -99,7 +127,17 @@ def train_models(training: Scenario, awareness: AwarenessSection) -> ModelSet:
             raise TrainingError(
                 f"{training.source}: cannot learn the DBN of {name}: {exc}"
             ) from None
-    return ModelSet(tuple(series), tuple(models), tuple(awareness.observe), "trained")
+    heldout = heldout_scenario(training, awareness.heldout_seed_offset)
+    logger.info("simulating the held-out normal run (seed %d)", heldout.scenario.seed)
+    held = training_series(heldout)
+    return ModelSet(
+        tuple(series),
+        tuple(models),
+        tuple(awareness.observe),
+        "trained",
+        heldout=tuple(held[name] for name in series),
+        heldout_seed=heldout.scenario.seed,
+    )
 
 
 def save_models(
@@ -117,7 +155,11 @@ def save_models(
     with staged_directory(out_dir, force=force, keep_existing=keep_existing) as staging:
         for name, model in zip(models.names, models.models, strict=True):
             model.save(staging / f"{name}.npz")
+        if models.heldout is not None:
+            save_arrays(staging / HELDOUT, dict(zip(models.names, models.heldout, strict=True)))
         manifest = {
+            "set_version": SET_VERSION if models.heldout is not None else 1,
+            "heldout_seed": models.heldout_seed,
             "format_version": FORMAT_VERSION,
             "cosim_version": cosim.__version__,
             "vehicles": list(models.names),
@@ -152,9 +194,44 @@ def load_models(model_dir: Path, origin: str = "model_dir") -> ModelSet:
         path = model_dir / f"{name}.npz"
         try:
             models.append(DBNModel.load(path))
-        except (ModelFormatError, OSError) as exc:
-            raise ModelFileError(f"{path}: {exc}") from None
-    return ModelSet(names, tuple(models), columns, origin)
+        except ModelFormatError as exc:
+            raise ModelFileError(str(exc)) from None  # the message names the file already
+        except OSError as exc:
+            raise ModelFileError(f"{path}: cannot read the model file ({exc.strerror})") from None
+    version = int(manifest.get("set_version", 1))
+    heldout = None
+    if version >= 2:
+        heldout = load_heldout(model_dir / HELDOUT, names)
+    return ModelSet(
+        names,
+        tuple(models),
+        columns,
+        origin,
+        heldout=heldout,
+        heldout_seed=int(manifest.get("heldout_seed", -1)),
+        set_version=version,
+        source=str(model_dir),
+    )
+
+
+def save_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Write plain numeric arrays to an npz (no pickles), created with the user's umask."""
+    with path.open("wb") as handle:
+        np.savez(handle, allow_pickle=False, **arrays)
+
+
+def load_heldout(path: Path, names: tuple[str, ...]) -> tuple[np.ndarray, ...]:
+    """Read the held-out series of ``names`` (raise :class:`ModelFileError` if unusable)."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            series = tuple(np.asarray(data[name], dtype=np.float64) for name in names)
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: missing (the model set names a held-out run)") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        raise ModelFileError(f"{path}: unreadable or corrupt held-out series") from None
+    if any(s.ndim != 2 or s.shape[1] != len(OBSERVABLE) for s in series):
+        raise ModelFileError(f"{path}: expected (T, {len(OBSERVABLE)}) arrays per vehicle")
+    return series
 
 
 TRAINING_SECTIONS = ("scenario", "traffic", "sensing", "mobility")
@@ -196,6 +273,8 @@ def cache_key(training: Scenario, awareness: AwarenessSection) -> str:
             "observe": list(awareness.observe),
             "state_nodes": awareness.state_nodes,
             "derivative_nodes": awareness.derivative_nodes,
+            "heldout_seed_offset": awareness.heldout_seed_offset,
+            "set_version": SET_VERSION,
         },
     }
     text = json.dumps(content, sort_keys=True, default=str)
@@ -211,14 +290,18 @@ def obtain_models(scenario: Scenario) -> ModelSet:
         training = load_scenario(awareness.training)
         key = cache_key(training, awareness)
         cached = Path(awareness.cache_dir) / f"models-{key[:20]}"
+        models = None
         if (cached / MANIFEST).is_file():
-            logger.info("using cached models %s", cached)
-            models = load_models(cached, origin="cache")
-        else:
-            logger.info("no cached models for %s: training", training.source)
+            try:
+                models = load_models(cached, origin="cache")
+                logger.info("using cached models %s", cached)
+            except ModelFileError as exc:
+                logger.warning("rebuilding the corrupt model cache entry: %s", exc)
+        if models is None:
+            logger.info("no usable cached models for %s: training", training.source)
             models = train_models(training, awareness)
             try:
-                save_models(models, cached, key=key, keep_existing=True)
+                save_models(models, cached, key=key, force=cached.exists())
             except OSError as exc:
                 raise ModelFileError(
                     f"awareness.cache_dir: cannot write the model cache {cached} ({exc.strerror})"

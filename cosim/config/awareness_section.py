@@ -11,6 +11,27 @@ from cosim.errors import Problem
 
 OBSERVABLE = ("x", "y", "steering", "power")
 SHARE_MODES = ("observations", "abnormality", "adaptive")
+AGGREGATES = ("weighted_mean", "minimum", "map")
+FALSE_ALARM_PREFIX = "false_alarm:"
+
+
+@dataclass(frozen=True)
+class CalibratedDefaults:
+    """The filter defaults, as produced by :mod:`cosim.awareness.calibration` (see its docs).
+
+    ``tests/cosim/awareness/test_calibration.py`` reruns the procedure on the training scenario
+    and checks it returns exactly these values; change them only by rerunning it
+    (``python -m cosim.awareness.calibration scenarios/perimeter_monitoring.toml``).
+    """
+
+    state_nodes: int = 35
+    derivative_nodes: int = 35
+    obs_noise_scale: float = 10.0
+    jump_probability: float = 0.02
+    aggregate: str = "minimum"
+
+
+DEFAULT_FILTER = CalibratedDefaults()
 
 
 @dataclass(frozen=True)
@@ -38,16 +59,74 @@ class AwarenessSection:
         default=OBSERVABLE,
         metadata=meta("observation columns the models use: x, y, steering, power"),
     )
-    threshold: float = field(
-        default=0.4,
-        metadata=meta("operating threshold on θ for ACC and detection", min=0.0, max=1.0),
+    threshold: float | str = field(
+        default="paper",
+        metadata=meta(
+            'operating threshold on θ: a number in [0, 1]; "paper" = 2 × mean θ of the '
+            'held-out normal run; "false_alarm:q" = exceeded by a fraction q of its samples'
+        ),
+    )
+    detection_samples: int = field(
+        default=3,
+        metadata=meta(
+            "consecutive samples at or above the threshold that make a detection (m)", min=1
+        ),
+    )
+    evaluation_samples: int = field(
+        default=0,
+        metadata=meta(
+            "samples scored per pair: 0 = the whole run, N = N samples centred on the "
+            "abnormal interval",
+            min=0,
+        ),
+    )
+    heldout_seed_offset: int = field(
+        default=1,
+        metadata=meta(
+            "the held-out normal run is the training scenario with seed + this offset", min=1
+        ),
     )
     n_particles: int = field(default=200, metadata=meta("particles per MJPF", min=1, max=100_000))
-    obs_noise_scale: float = field(
-        default=10.0, metadata=meta("observation noise R as a multiple of training errors", gt=0.0)
+    jump_probability: float = field(
+        default=DEFAULT_FILTER.jump_probability,
+        metadata=meta("ε: probability a particle jumps to a word drawn from π", min=0.0, lt=1.0),
     )
-    state_nodes: int = field(default=35, metadata=meta("GNG-U nodes on states", min=2))
-    derivative_nodes: int = field(default=35, metadata=meta("GNG-U nodes on derivatives", min=2))
+    aggregate: str = field(
+        default=DEFAULT_FILTER.aggregate,
+        metadata=meta("θ over particles: weighted_mean | minimum | map", choices=AGGREGATES),
+    )
+    obs_noise_scale: float | tuple[float, ...] = field(
+        default=DEFAULT_FILTER.obs_noise_scale,
+        metadata=meta(
+            "observation noise R as a multiple of the training one-step error variance "
+            "(one number, or one per observed column)",
+            gt=0.0,
+            each=True,
+        ),
+    )
+    obs_noise_std: tuple[float, ...] = field(
+        default=(),
+        metadata=meta(
+            "absolute observation noise standard deviation per observed column (raw units: m, "
+            "rad, W); overrides obs_noise_scale when given",
+            gt=0.0,
+            each=True,
+        ),
+    )
+    position_noise: str = field(
+        default="pooled",
+        metadata=meta(
+            "position block of Q: pooled over words | each word's own",
+            choices=("pooled", "word"),
+        ),
+    )
+    state_nodes: int = field(
+        default=DEFAULT_FILTER.state_nodes, metadata=meta("GNG-U nodes on states", min=2)
+    )
+    derivative_nodes: int = field(
+        default=DEFAULT_FILTER.derivative_nodes,
+        metadata=meta("GNG-U nodes on derivatives", min=2),
+    )
     adaptive_loss_ratio: float = field(
         default=0.1,
         metadata=meta(
@@ -72,6 +151,25 @@ def resolve_awareness(
     section: AwarenessSection, base_dir: Path, problems: list[Problem]
 ) -> AwarenessSection:
     """Check ``[awareness]`` and make its paths absolute."""
+    check_threshold(section.threshold, problems)
+    n_cols = len(section.observe)
+    scale = section.obs_noise_scale
+    if isinstance(scale, tuple) and len(scale) != n_cols:
+        problems.append(
+            Problem(
+                "awareness.obs_noise_scale",
+                f"expected one number or {n_cols} (one per awareness.observe column), "
+                f"got {len(scale)}",
+            )
+        )
+    if section.obs_noise_std and len(section.obs_noise_std) != n_cols:
+        problems.append(
+            Problem(
+                "awareness.obs_noise_std",
+                f"expected {n_cols} numbers (one per awareness.observe column), "
+                f"got {len(section.obs_noise_std)}",
+            )
+        )
     unknown = [c for c in section.observe if c not in OBSERVABLE]
     if unknown or not section.observe or len(set(section.observe)) != len(section.observe):
         problems.append(
@@ -100,3 +198,22 @@ def resolve_awareness(
         model_dir=paths["model_dir"],
         cache_dir=paths["cache_dir"],
     )
+
+
+def check_threshold(value: float | str, problems: list[Problem]) -> None:
+    """A threshold is a number in [0, 1], ``"paper"`` or ``"false_alarm:q"`` with q in (0, 1)."""
+    expected = 'expected a number in [0, 1], "paper" or "false_alarm:q" with 0 < q < 1'
+    if isinstance(value, float):
+        if not 0.0 <= value <= 1.0:
+            problems.append(Problem("awareness.threshold", f"{expected}, got {value!r}"))
+        return
+    if value == "paper":
+        return
+    if value.startswith(FALSE_ALARM_PREFIX):
+        try:
+            q = float(value[len(FALSE_ALARM_PREFIX) :])
+        except ValueError:
+            q = -1.0
+        if 0.0 < q < 1.0:
+            return
+    problems.append(Problem("awareness.threshold", f"{expected}, got {value!r}"))

@@ -1,0 +1,260 @@
+"""Calibration of the learner and filter settings on normal driving only.
+
+The procedure sees two normal runs — the training run and a held-out normal run (the training
+scenario with another seed) — and never an abnormal one. Its criteria cannot be won by a
+detector that sees nothing:
+
+1. **Node counts: the quantisation-error knee.** Each GNG-U is fitted for every count of
+   :data:`NODE_GRID` on the training features; its quantisation error (mean squared distance to
+   the nearest node, summed over vehicles) falls with the count. The chosen count is the knee
+   (Kneedle: the grid point farthest below the chord of the normalised curve), where more nodes
+   stop buying accuracy.
+2. **Word dwell times.** A word should be a regime the filter can follow for more than one
+   sample. While the sample-weighted median run length in a word is below
+   :data:`MIN_MEDIAN_DWELL_STEPS`, the derivative count steps down the grid.
+3. **Observation noise scale and jump probability: held-out one-step predictive
+   log-likelihood** ln p(z_k | z_<k) (the filter's own mixture density of the next
+   observation), averaged over the held-out run and the vehicles, on the grid
+   :data:`SCALE_GRID` × :data:`JUMP_GRID`, subject to one constraint: the held-out mean θ of
+   every vehicle is at most :data:`PAPER_NORMAL_THETA`, the paper's normal level. Without it
+   the likelihood prefers an R narrower than the one-step errors, where θ (the Hellinger
+   distance between prior and likelihood) is ≈ 0.8 on normal driving and the paper's threshold
+   (2 × the normal mean) is above 1. The constraint fixes θ's scale; within it the likelihood
+   picks the setting, which is the narrowest R allowed.
+
+Every value and every criterion on its grid is returned (:class:`CalibrationReport`), so the
+choice can be read and checked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agents.abnormality import Aggregate
+from agents.learning.gng import GNGConfig, fit_gng, nearest_node
+from agents.learning.model import DBNModel
+from agents.learning.train import TrainConfig, train, training_features
+from agents.mjpf import MJPFConfig, run
+
+FloatArray = NDArray[np.float64]
+
+NODE_GRID = (4, 6, 8, 10, 15, 20, 25, 30, 35, 45)
+"""GNG node counts tried for each vocabulary."""
+SCALE_GRID = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+"""R as multiples of the training one-step error variance (factors of 2: the choice is stable)."""
+JUMP_GRID = (0.0, 0.005, 0.02, 0.05)
+"""Jump probabilities ε tried."""
+PAPER_NORMAL_THETA = 0.2
+"""The paper's mean θ on normal driving; the paper's threshold 0.4 is twice it."""
+MIN_MEDIAN_DWELL_STEPS = 2.0
+"""Sample-weighted median time in a word the node counts must allow, samples."""
+
+
+class CalibrationError(ValueError):
+    """The calibration cannot proceed (e.g. no grid point meets the θ constraint)."""
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """Held-out criteria of one (scale, ε) setting.
+
+    Attributes
+    ----------
+    obs_noise_scale, jump_probability : float
+    log_likelihood : float
+        Mean one-step predictive log density over the held-out samples and vehicles, nats.
+    mean_theta : tuple of float
+        Held-out mean θ of each vehicle's model on its own run.
+    """
+
+    obs_noise_scale: float
+    jump_probability: float
+    log_likelihood: float
+    mean_theta: tuple[float, ...]
+
+    @property
+    def admissible(self) -> bool:
+        """True when every vehicle's held-out mean θ is at most the paper's normal level."""
+        return max(self.mean_theta) <= PAPER_NORMAL_THETA
+
+
+@dataclass(frozen=True)
+class CalibrationReport:
+    """Chosen values and the criteria behind them.
+
+    Attributes
+    ----------
+    state_nodes, derivative_nodes : int
+    obs_noise_scale, jump_probability : float
+    state_qe, derivative_qe : tuple of float
+        Quantisation error at each count of :data:`NODE_GRID`, summed over vehicles.
+    median_dwell_steps : dict of int to float
+        Sample-weighted median word dwell (worst vehicle) for each derivative count tried.
+    grid : tuple of GridPoint
+    """
+
+    state_nodes: int
+    derivative_nodes: int
+    obs_noise_scale: float
+    jump_probability: float
+    state_qe: tuple[float, ...]
+    derivative_qe: tuple[float, ...]
+    median_dwell_steps: dict[int, float]
+    grid: tuple[GridPoint, ...]
+
+
+def knee_index(x: Sequence[float], y: Sequence[float]) -> int:
+    """Kneedle knee of a decreasing curve: index farthest below its normalised chord.
+
+    Both axes are mapped to [0, 1]; for a decreasing curve the chord runs from (0, 1) to (1, 0)
+    and the knee maximises ``(1 - x̂) - ŷ``. Ties go to the smaller index.
+    """
+    xs = np.asarray(x, dtype=np.float64)
+    ys = np.asarray(y, dtype=np.float64)
+    if xs.size < 3 or ys.shape != xs.shape:
+        raise CalibrationError(f"expected at least 3 points of equal length, got {xs.size}")
+    xn = (xs - xs[0]) / (xs[-1] - xs[0])
+    span = ys.max() - ys.min()
+    yn = (ys - ys.min()) / span if span > 0.0 else np.zeros_like(ys)
+    return int(np.argmax((1.0 - xn) - yn))
+
+
+def median_dwell_steps(model: DBNModel) -> float:
+    """Median over training samples of their word's mean run length (samples)."""
+    dwell = np.asarray(model.word_mean_dwell_steps)
+    return float(np.median(np.repeat(dwell, np.asarray(model.word_counts))))
+
+
+def quantisation_errors(
+    features: Sequence[FloatArray],
+    counts: Sequence[int],
+    rng_for: Callable[[int, int], np.random.Generator],
+) -> tuple[float, ...]:
+    """QE of a GNG-U fitted with each node count, summed over the vehicles' feature arrays.
+
+    ``rng_for(vehicle, count)`` gives the generator of each fit.
+    """
+    out = []
+    for count in counts:
+        total = 0.0
+        for v, feat in enumerate(features):
+            codebook = fit_gng(feat, GNGConfig(max_nodes=count), rng_for(v, count))
+            total += float(np.mean(nearest_node(feat, codebook.nodes)[1]))
+        out.append(total)
+    return tuple(out)
+
+
+def heldout_point(
+    models: Sequence[DBNModel],
+    heldout: Sequence[FloatArray],
+    config: MJPFConfig,
+    n_particles: int,
+    rng_for: Callable[[int], np.random.Generator],
+) -> GridPoint:
+    """Filter each vehicle's held-out run with its own model; mean log-likelihood and θ."""
+    lls, thetas = [], []
+    for v, (model, series) in enumerate(zip(models, heldout, strict=True)):
+        result = run(model, series, n_particles, rng_for(v), config)
+        lls.append(float(np.nanmean(result.log_likelihood)))
+        thetas.append(float(np.nanmean(result.theta)))
+    scale = config.obs_noise_scale
+    return GridPoint(
+        obs_noise_scale=float(scale) if np.ndim(scale) == 0 else float(np.mean(scale)),
+        jump_probability=config.jump_probability,
+        log_likelihood=float(np.mean(lls)),
+        mean_theta=tuple(thetas),
+    )
+
+
+def calibrate(
+    training: Mapping[str, FloatArray],
+    heldout: Mapping[str, FloatArray],
+    dt_s: float,
+    base: TrainConfig,
+    *,
+    model_rng: Callable[[int], np.random.Generator],
+    fit_rng: Callable[[int, int], np.random.Generator],
+    filter_rng: Callable[[int], np.random.Generator],
+    n_particles: int,
+    aggregate: Aggregate = Aggregate.MINIMUM,
+) -> CalibrationReport:
+    """Run the procedure of this module on raw normal series (one (T, d) array per vehicle).
+
+    Parameters
+    ----------
+    training, heldout : mapping of vehicle name to (T, d) float array
+        Raw observations of the training run and of the held-out normal run, same vehicles.
+    dt_s : float
+        Sampling period, s.
+    base : TrainConfig
+        Learner settings other than the node counts.
+    model_rng : callable
+        ``model_rng(vehicle)``: the generator the run's learner uses for that vehicle, so the
+        models calibrated are the models a run learns.
+    fit_rng : callable
+        ``fit_rng(vehicle, count)``: generator of each QE-curve fit.
+    filter_rng : callable
+        ``filter_rng(vehicle)``: generator of each held-out filter run.
+    n_particles : int
+    aggregate : Aggregate
+        θ aggregation the constraint is evaluated with.
+
+    Returns
+    -------
+    CalibrationReport
+    """
+    names = list(training)
+    feats = [training_features(training[n], dt_s, base) for n in names]
+    state_qe = quantisation_errors([f.state_features for f in feats], NODE_GRID, fit_rng)
+    deriv_qe = quantisation_errors(
+        [f.derivative_features for f in feats],
+        NODE_GRID,
+        lambda v, c: fit_rng(v + len(names), c),
+    )
+    state_nodes = NODE_GRID[knee_index(NODE_GRID, state_qe)]
+    position = knee_index(NODE_GRID, deriv_qe)
+    dwell: dict[int, float] = {}
+    while True:
+        derivative_nodes = NODE_GRID[position]
+        config = replace(
+            base,
+            state_gng=replace(base.state_gng, max_nodes=state_nodes),
+            derivative_gng=replace(base.derivative_gng, max_nodes=derivative_nodes),
+        )
+        models = [train(training[n], dt_s, config, model_rng(v)) for v, n in enumerate(names)]
+        dwell[derivative_nodes] = min(median_dwell_steps(m) for m in models)
+        if dwell[derivative_nodes] >= MIN_MEDIAN_DWELL_STEPS or position == 0:
+            break
+        position -= 1
+    series = [heldout[n] for n in names]
+    grid = tuple(
+        heldout_point(
+            models,
+            series,
+            MJPFConfig(obs_noise_scale=scale, jump_probability=eps, aggregate=aggregate),
+            n_particles,
+            filter_rng,
+        )
+        for scale in SCALE_GRID
+        for eps in JUMP_GRID
+    )
+    admissible = [p for p in grid if p.admissible]
+    if not admissible:
+        raise CalibrationError(
+            f"no setting of the grid keeps the held-out mean θ at or below {PAPER_NORMAL_THETA}"
+        )
+    best = max(admissible, key=lambda p: p.log_likelihood)
+    return CalibrationReport(
+        state_nodes=state_nodes,
+        derivative_nodes=derivative_nodes,
+        obs_noise_scale=best.obs_noise_scale,
+        jump_probability=best.jump_probability,
+        state_qe=state_qe,
+        derivative_qe=deriv_qe,
+        median_dwell_steps=dwell,
+        grid=grid,
+    )
