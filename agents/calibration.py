@@ -4,23 +4,23 @@ The procedure sees two normal runs — the training run and a held-out normal ru
 scenario with another seed) — and never an abnormal one. Its criteria cannot be won by a
 detector that sees nothing:
 
-1. **Node counts: the quantisation-error knee.** Each GNG-U is fitted for every count of
-   :data:`NODE_GRID` on the training features; its quantisation error (mean squared distance to
-   the nearest node, summed over vehicles) falls with the count. The chosen count is the knee
-   (Kneedle: the grid point farthest below the chord of the normalised curve), where more nodes
-   stop buying accuracy.
-2. **Word dwell times.** A word should be a regime the filter can follow for more than one
-   sample. While the sample-weighted median run length in a word is below
-   :data:`MIN_MEDIAN_DWELL_STEPS`, the derivative count steps down the grid.
-3. **Observation noise scale and jump probability: held-out one-step predictive
+1. **Derivative nodes: word dwell times.** A word should be a regime the filter can follow for
+   more than one sample. For each state count, the derivative count is the largest of
+   :data:`DERIVATIVE_GRID` whose words last at least :data:`MIN_MEDIAN_DWELL_STEPS` samples
+   (sample-weighted median run length, worst vehicle). More derivative letters than that split
+   the derivative noise of steering and power into words that change every sample.
+2. **State nodes, observation noise scale and jump probability: held-out one-step predictive
    log-likelihood** ln p(z_k | z_<k) (the filter's own mixture density of the next
-   observation), averaged over the held-out run and the vehicles, on the grid
-   :data:`SCALE_GRID` × :data:`JUMP_GRID`, subject to one constraint: the held-out mean θ of
-   every vehicle is at most :data:`PAPER_NORMAL_THETA`, the paper's normal level. Without it
-   the likelihood prefers an R narrower than the one-step errors, where θ (the Hellinger
-   distance between prior and likelihood) is ≈ 0.8 on normal driving and the paper's threshold
-   (2 × the normal mean) is above 1. The constraint fixes θ's scale; within it the likelihood
-   picks the setting, which is the narrowest R allowed.
+   observation), averaged over the held-out run and the vehicles, on
+   :data:`STATE_GRID` × :data:`SCALE_GRID` × :data:`JUMP_GRID`, subject to one constraint:
+   the held-out mean θ of every vehicle is at most :data:`PAPER_NORMAL_THETA`, the paper's
+   normal level. Without it the likelihood prefers an R narrower than the one-step errors,
+   where θ (the Hellinger distance between prior and likelihood, dominated then by their
+   different widths) is ≈ 0.8 on normal driving and the paper's threshold (2 × the normal
+   mean) is above 1. The constraint fixes θ's scale; within it the likelihood chooses.
+3. **The quantisation-error knee** (Kneedle on the QE of each GNG over :data:`STATE_GRID`) is
+   computed and reported but does not choose: on the carts' data it lies at 10 state nodes,
+   whose held-out likelihood is lower than that of the count chosen in 2.
 
 Every value and every criterion on its grid is returned (:class:`CalibrationReport`), so the
 choice can be read and checked.
@@ -42,11 +42,13 @@ from agents.mjpf import MJPFConfig, run
 
 FloatArray = NDArray[np.float64]
 
-NODE_GRID = (4, 6, 8, 10, 15, 20, 25, 30, 35, 45)
-"""GNG node counts tried for each vocabulary."""
-SCALE_GRID = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+STATE_GRID = (10, 20, 35, 45)
+"""State-GNG node counts tried."""
+DERIVATIVE_GRID = (2, 3, 4, 6, 8, 10, 15, 20, 35)
+"""Derivative-GNG node counts tried (from the largest down until the dwell condition holds)."""
+SCALE_GRID = (2.0, 4.0, 8.0, 16.0)
 """R as multiples of the training one-step error variance (factors of 2: the choice is stable)."""
-JUMP_GRID = (0.0, 0.005, 0.02, 0.05)
+JUMP_GRID = (0.0, 0.002, 0.005, 0.02)
 """Jump probabilities ε tried."""
 PAPER_NORMAL_THETA = 0.2
 """The paper's mean θ on normal driving; the paper's threshold 0.4 is twice it."""
@@ -59,11 +61,22 @@ class CalibrationError(ValueError):
 
 
 @dataclass(frozen=True)
+class Grids:
+    """The candidate values the procedure searches (defaults: the module's grids)."""
+
+    state: tuple[int, ...] = STATE_GRID
+    derivative: tuple[int, ...] = DERIVATIVE_GRID
+    scale: tuple[float, ...] = SCALE_GRID
+    jump: tuple[float, ...] = JUMP_GRID
+
+
+@dataclass(frozen=True)
 class GridPoint:
     """Held-out criteria of one (scale, ε) setting.
 
     Attributes
     ----------
+    state_nodes, derivative_nodes : int
     obs_noise_scale, jump_probability : float
     log_likelihood : float
         Mean one-step predictive log density over the held-out samples and vehicles, nats.
@@ -71,6 +84,8 @@ class GridPoint:
         Held-out mean θ of each vehicle's model on its own run.
     """
 
+    state_nodes: int
+    derivative_nodes: int
     obs_noise_scale: float
     jump_probability: float
     log_likelihood: float
@@ -90,10 +105,11 @@ class CalibrationReport:
     ----------
     state_nodes, derivative_nodes : int
     obs_noise_scale, jump_probability : float
-    state_qe, derivative_qe : tuple of float
-        Quantisation error at each count of :data:`NODE_GRID`, summed over vehicles.
-    median_dwell_steps : dict of int to float
-        Sample-weighted median word dwell (worst vehicle) for each derivative count tried.
+    state_qe : tuple of float
+        Quantisation error of the state GNG at each count of the state grid, summed over
+        vehicles; ``state_knee`` is the Kneedle knee of that curve (reported, not used).
+    median_dwell_steps : dict of (int, int) to float
+        Sample-weighted median word dwell (worst vehicle) per (state, derivative) count tried.
     grid : tuple of GridPoint
     """
 
@@ -102,8 +118,8 @@ class CalibrationReport:
     obs_noise_scale: float
     jump_probability: float
     state_qe: tuple[float, ...]
-    derivative_qe: tuple[float, ...]
-    median_dwell_steps: dict[int, float]
+    state_knee: int
+    median_dwell_steps: dict[tuple[int, int], float]
     grid: tuple[GridPoint, ...]
 
 
@@ -156,17 +172,29 @@ def heldout_point(
     rng_for: Callable[[int], np.random.Generator],
 ) -> GridPoint:
     """Filter each vehicle's held-out run with its own model; mean log-likelihood and θ."""
-    lls, thetas = [], []
+    lls: list[float] = []
+    thetas: list[float] = []
     for v, (model, series) in enumerate(zip(models, heldout, strict=True)):
         result = run(model, series, n_particles, rng_for(v), config)
         lls.append(float(np.nanmean(result.log_likelihood)))
         thetas.append(float(np.nanmean(result.theta)))
     scale = config.obs_noise_scale
     return GridPoint(
+        state_nodes=models[0].state_means.shape[0],
+        derivative_nodes=models[0].derivative_means.shape[0],
         obs_noise_scale=float(scale) if np.ndim(scale) == 0 else float(np.mean(scale)),
         jump_probability=config.jump_probability,
         log_likelihood=float(np.mean(lls)),
         mean_theta=tuple(thetas),
+    )
+
+
+def with_nodes(base: TrainConfig, state_nodes: int, derivative_nodes: int) -> TrainConfig:
+    """``base`` with the two GNG node budgets replaced."""
+    return replace(
+        base,
+        state_gng=replace(base.state_gng, max_nodes=state_nodes),
+        derivative_gng=replace(base.derivative_gng, max_nodes=derivative_nodes),
     )
 
 
@@ -181,6 +209,7 @@ def calibrate(
     filter_rng: Callable[[int], np.random.Generator],
     n_particles: int,
     aggregate: Aggregate = Aggregate.MINIMUM,
+    grids: Grids | None = None,
 ) -> CalibrationReport:
     """Run the procedure of this module on raw normal series (one (T, d) array per vehicle).
 
@@ -193,68 +222,69 @@ def calibrate(
     base : TrainConfig
         Learner settings other than the node counts.
     model_rng : callable
-        ``model_rng(vehicle)``: the generator the run's learner uses for that vehicle, so the
-        models calibrated are the models a run learns.
+        ``model_rng(vehicle)``: a fresh generator equal to the one the run's learner uses for
+        that vehicle, so the models calibrated are the models a run learns.
     fit_rng : callable
         ``fit_rng(vehicle, count)``: generator of each QE-curve fit.
     filter_rng : callable
-        ``filter_rng(vehicle)``: generator of each held-out filter run.
+        ``filter_rng(vehicle)``: a fresh generator for each held-out filter run.
     n_particles : int
     aggregate : Aggregate
         θ aggregation the constraint is evaluated with.
+    grids : Grids, optional
+        Candidate values (default: the module's grids).
 
     Returns
     -------
     CalibrationReport
+
+    Raises
+    ------
+    CalibrationError
+        When no candidate meets the θ constraint.
     """
+    g = grids if grids is not None else Grids()
     names = list(training)
     feats = [training_features(training[n], dt_s, base) for n in names]
-    state_qe = quantisation_errors([f.state_features for f in feats], NODE_GRID, fit_rng)
-    deriv_qe = quantisation_errors(
-        [f.derivative_features for f in feats],
-        NODE_GRID,
-        lambda v, c: fit_rng(v + len(names), c),
-    )
-    state_nodes = NODE_GRID[knee_index(NODE_GRID, state_qe)]
-    position = knee_index(NODE_GRID, deriv_qe)
-    dwell: dict[int, float] = {}
-    while True:
-        derivative_nodes = NODE_GRID[position]
-        config = replace(
-            base,
-            state_gng=replace(base.state_gng, max_nodes=state_nodes),
-            derivative_gng=replace(base.derivative_gng, max_nodes=derivative_nodes),
-        )
-        models = [train(training[n], dt_s, config, model_rng(v)) for v, n in enumerate(names)]
-        dwell[derivative_nodes] = min(median_dwell_steps(m) for m in models)
-        if dwell[derivative_nodes] >= MIN_MEDIAN_DWELL_STEPS or position == 0:
-            break
-        position -= 1
+    state_qe = quantisation_errors([f.state_features for f in feats], g.state, fit_rng)
     series = [heldout[n] for n in names]
-    grid = tuple(
-        heldout_point(
-            models,
-            series,
-            MJPFConfig(obs_noise_scale=scale, jump_probability=eps, aggregate=aggregate),
-            n_particles,
-            filter_rng,
+    dwell: dict[tuple[int, int], float] = {}
+    points: list[GridPoint] = []
+    for state_nodes in g.state:
+        for derivative_nodes in sorted(g.derivative, reverse=True):
+            config = with_nodes(base, state_nodes, derivative_nodes)
+            models = [train(training[n], dt_s, config, model_rng(v)) for v, n in enumerate(names)]
+            dwell[(state_nodes, derivative_nodes)] = min(median_dwell_steps(m) for m in models)
+            if dwell[(state_nodes, derivative_nodes)] >= MIN_MEDIAN_DWELL_STEPS:
+                break
+        points.extend(
+            replace(
+                heldout_point(
+                    models,
+                    series,
+                    MJPFConfig(obs_noise_scale=scale, jump_probability=eps, aggregate=aggregate),
+                    n_particles,
+                    filter_rng,
+                ),
+                state_nodes=state_nodes,
+                derivative_nodes=derivative_nodes,
+            )
+            for scale in g.scale
+            for eps in g.jump
         )
-        for scale in SCALE_GRID
-        for eps in JUMP_GRID
-    )
-    admissible = [p for p in grid if p.admissible]
+    admissible = [p for p in points if p.admissible]
     if not admissible:
         raise CalibrationError(
             f"no setting of the grid keeps the held-out mean θ at or below {PAPER_NORMAL_THETA}"
         )
     best = max(admissible, key=lambda p: p.log_likelihood)
     return CalibrationReport(
-        state_nodes=state_nodes,
-        derivative_nodes=derivative_nodes,
+        state_nodes=best.state_nodes,
+        derivative_nodes=best.derivative_nodes,
         obs_noise_scale=best.obs_noise_scale,
         jump_probability=best.jump_probability,
         state_qe=state_qe,
-        derivative_qe=deriv_qe,
+        state_knee=g.state[knee_index(g.state, state_qe)],
         median_dwell_steps=dwell,
-        grid=grid,
+        grid=tuple(points),
     )

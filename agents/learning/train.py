@@ -51,7 +51,9 @@ class TrainConfig:
         Added to every derivative-letter covariance, (1/s)².
     process_floor_pos_var, process_floor_rate_var : float
         Diagonal floor of each word's process noise Q, position block (normalised²) and rate block
-        ((1/s)²).
+        ((1/s)²). The position floor is a guard, far below the one-step errors (1e-8 is 4 mm
+        on a 38 m track; the former 1e-5, 0.12 m, tripled the carts' position errors and made
+        position irrelevant to θ).
     innovation_floor_var : float
         Added to the training one-step error variance stored as ``innovation_var``, normalised².
         Only a guard against a zero variance: it must stay far below the errors (a floor of
@@ -68,7 +70,7 @@ class TrainConfig:
     null_force_obs_var: float = 1e-6
     state_cov_floor_var: float = 1e-5
     derivative_cov_floor_var: float = 1e-4
-    process_floor_pos_var: float = 1e-5
+    process_floor_pos_var: float = 1e-8
     process_floor_rate_var: float = 1e-4
     innovation_floor_var: float = 1e-10
     column_names: Sequence[str] | None = None

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Generator
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,9 +35,10 @@ import simpy
 from numpy.typing import NDArray
 
 from agents.evaluation import RocCurve
-from agents.mjpf import MJPF, MJPFConfig, StepResult
+from agents.mjpf import MJPF, StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
+from cosim.awareness.threshold import mjpf_config, operating_thresholds
 from cosim.engine.hooks import Engine, FrameRequest
 from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
@@ -196,10 +197,14 @@ class AwarenessBank:
     ----------
     models : ModelSet
         One model per vehicle of the simulation, in the same order.
+    thresholds : sequence of float, optional
+        Operating threshold on θ per observed vehicle (default: ``awareness.threshold`` when it
+        is a number; see :func:`cosim.awareness.threshold.operating_thresholds`).
     """
 
-    def __init__(self, models: ModelSet) -> None:
+    def __init__(self, models: ModelSet, thresholds: Sequence[float] | None = None) -> None:
         self.models = models
+        self.thresholds = None if thresholds is None else tuple(float(t) for t in thresholds)
 
     def attach(self, sim: Engine) -> None:
         """Build the filters of ``sim`` and start their processes."""
@@ -209,14 +214,16 @@ class AwarenessBank:
         self.awareness = sim.scenario.awareness
         self.n = len(sim.names)
         self.columns = models.column_indices()
-        config = MJPFConfig(obs_noise_scale=self.awareness.obs_noise_scale)
+        if self.thresholds is None:
+            self.thresholds = tuple(operating_thresholds(models, self.awareness))
+        configs = [mjpf_config(self.awareness, m) for m in models.models]
         self.filters = [
             [
                 MJPF(
                     models.models[j],
                     self.awareness.n_particles,
                     sim.streams.generator(Purpose.FILTER, sim.names[j]),
-                    config,
+                    configs[j],
                 )
                 for j in range(self.n)
             ]
@@ -304,6 +311,8 @@ class AwarenessBank:
                 self.views.columns(),
                 self.sim.samples.columns(),
                 self.sim.names,
-                self.awareness.threshold,
+                self.thresholds or (),
+                consecutive=self.awareness.detection_samples,
+                window=self.awareness.evaluation_samples,
             )
         return self._evaluation

@@ -1,16 +1,18 @@
-"""Detection quality per (observer, observed) pair: θ on the observed vehicle's sample grid.
+"""Score series per (observer, observed) pair from a run's records; metrics come from agents.
+
+This module only maps records onto series; every detection figure is computed by
+:func:`agents.evaluation.detection_metrics` (the one home of the metrics).
 
 The score of observer *i* for sample *k* of vehicle *j* is the θ its view of *j* had for step
 *k* — computed by its filter from the delivered frame, or adopted from an abnormality frame. For
 a step it never got evidence for (the frame was lost) the observer still holds its previous
 value, so losses cost detection quality as they would in a vehicle; before its first evidence the
-score is 0. Labels are *j*'s ground truth at its sample *k*. Detection delay is the time from
-*j*'s abnormality onset to the first moment (on or after it) *i* holds θ ≥ the threshold.
+score is 0. Labels are *j*'s ground truth at its sample *k*. The detection time of a sample is
+when the observer had its θ (the frame's arrival; the sample's own time when it was held).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -18,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.evaluation import RocCurve, accuracy, auc, roc_curve
+from agents.evaluation import RocCurve, detection_metrics, evaluation_window, roc_curve
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,21 @@ class PairSeries:
     label: NDArray[np.bool_]
     evidence: NDArray[np.bool_]
     """True where the observer had evidence for that very sample."""
+    known_s: NDArray[np.float64]
+    """When the observer had the score of each sample (arrival, or the sample time if held)."""
+
+    def window(self, n_samples: int) -> PairSeries:
+        """The ``n_samples`` centred on the abnormal interval (0: all), see evaluation_window."""
+        part = evaluation_window(self.label, n_samples)
+        return PairSeries(
+            self.observer,
+            self.observed,
+            self.time_s[part],
+            self.score[part],
+            self.label[part],
+            self.evidence[part],
+            self.known_s[part],
+        )
 
 
 def pair_series(
@@ -49,12 +66,15 @@ def pair_series(
     rows &= np.isfinite(views["theta"])
     steps = views["step"][rows]
     theta = views["theta"][rows]
+    seen_s = views["time_s"][rows]
     score_at = np.full(k_grid.size, np.nan)
+    known_s = np.asarray(time_s, dtype=np.float64).copy()
     inside = (steps >= 0) & (steps < k_grid.size)
     score_at[steps[inside]] = theta[inside]
+    known_s[steps[inside]] = np.maximum(seen_s[inside], time_s[steps[inside]])
     evidence = np.isfinite(score_at)
     held = hold_last(score_at, initial=0.0)
-    return PairSeries(observer, observed, time_s, held, label.astype(bool), evidence)
+    return PairSeries(observer, observed, time_s, held, label.astype(bool), evidence, known_s)
 
 
 def hold_last(values: NDArray[np.float64], initial: float) -> NDArray[np.float64]:
@@ -66,73 +86,68 @@ def hold_last(values: NDArray[np.float64], initial: float) -> NDArray[np.float64
     return out.astype(np.float64)
 
 
-def detection_delay_s(
-    views: Mapping[str, NDArray[Any]],
-    observer: int,
-    observed: int,
-    onset_s: float,
-    threshold: float,
-) -> float | None:
-    """Seconds from ``onset_s`` to the observer's first θ ≥ ``threshold`` (None: never)."""
-    rows = (views["observer"] == observer) & (views["observed"] == observed)
-    rows &= (views["time_s"] >= onset_s) & (views["theta"] >= threshold)
-    if not rows.any():
-        return None
-    return float(views["time_s"][rows].min() - onset_s)
-
-
 def evaluate_pairs(
     views: Mapping[str, NDArray[Any]],
     samples: Mapping[str, NDArray[Any]],
     names: Sequence[str],
-    threshold: float,
+    thresholds: Sequence[float],
+    *,
+    consecutive: int = 1,
+    window: int = 0,
 ) -> tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]:
     """Detection metrics for every (observer, observed) pair.
+
+    Parameters
+    ----------
+    views, samples : column tables of the run (θ log, sample trace)
+    names : vehicle names
+    thresholds : one operating threshold per observed vehicle
+    consecutive : samples at or above the threshold that make a detection (m)
+    window : samples scored around the abnormal interval (0: the whole run)
 
     Returns
     -------
     list of dict
-        One entry per pair for ``summary.json``: ``auc``, ``acc`` at ``threshold``, detection
-        delay, evidence ratio, and the observed vehicle's abnormal interval.
+        One entry per pair for ``summary.json``: the figures of
+        :func:`agents.evaluation.detection_metrics`, the threshold used, evidence ratio, and
+        the observed vehicle's abnormal interval.
     dict
-        The series and ROC curve per pair (None where labels are all one class).
+        The (windowed) series and ROC curve per pair (None where labels are all one class).
     """
     metrics: list[dict[str, Any]] = []
     curves: dict[tuple[int, int], tuple[PairSeries, RocCurve | None]] = {}
     n = len(names)
     for i in range(n):
         for j in range(n):
-            series = pair_series(views, samples, i, j)
+            series = pair_series(views, samples, i, j).window(window)
             both = 0 < int(series.label.sum()) < series.label.size
             curve = roc_curve(series.score, series.label) if both else None
-            onset = float(series.time_s[series.label].min()) if series.label.any() else math.nan
-            end = float(series.time_s[series.label].max()) if series.label.any() else math.nan
-            delay = (
-                detection_delay_s(views, i, j, onset, threshold) if math.isfinite(onset) else None
-            )
-            metrics.append(
-                {
-                    "observer": names[i],
-                    "observed": names[j],
-                    "samples": int(series.score.size),
-                    "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
-                    "abnormal_samples": int(series.label.sum()),
-                    "abnormal_from_s": onset if math.isfinite(onset) else None,
-                    "abnormal_to_s": end if math.isfinite(end) else None,
-                    "auc": auc(series.score, series.label) if both else None,
-                    "acc": accuracy(series.score, series.label, threshold)
-                    if series.score.size
-                    else None,
-                    "threshold": threshold,
-                    "detection_delay_s": delay,
-                    "mean_theta_normal": mean_or_none(series.score[~series.label]),
-                    "mean_theta_abnormal": mean_or_none(series.score[series.label]),
-                }
-            )
+            entry: dict[str, Any] = {
+                "observer": names[i],
+                "observed": names[j],
+                "samples": int(series.score.size),
+                "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
+                "abnormal_samples": int(series.label.sum()),
+                "abnormal_from_s": float(series.time_s[series.label].min())
+                if series.label.any()
+                else None,
+                "abnormal_to_s": float(series.time_s[series.label].max())
+                if series.label.any()
+                else None,
+                "threshold": float(thresholds[j]),
+                "detection_samples": consecutive,
+            }
+            if series.score.size:
+                entry.update(
+                    detection_metrics(
+                        series.time_s,
+                        series.score,
+                        series.label,
+                        float(thresholds[j]),
+                        consecutive,
+                        series.known_s,
+                    )
+                )
+            metrics.append(entry)
             curves[(i, j)] = (series, curve)
     return metrics, curves
-
-
-def mean_or_none(values: NDArray[np.float64]) -> float | None:
-    """Mean of a non-empty array, else None."""
-    return float(np.mean(values)) if values.size else None

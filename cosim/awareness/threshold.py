@@ -89,6 +89,7 @@ def heldout_theta(
     heldout: Sequence[NDArray[np.float64]],
     awareness: AwarenessSection,
     heldout_seed: int,
+    names: Sequence[str],
 ) -> list[NDArray[np.float64]]:
     """θ of each vehicle's model on its own held-out normal series (NaN where initialising).
 
@@ -101,10 +102,10 @@ def heldout_theta(
             model,
             series,
             awareness.n_particles,
-            streams.generator(Purpose.FILTER, j),
+            streams.generator(Purpose.FILTER, name),
             mjpf_config(awareness, model),
         ).theta
-        for j, (model, series) in enumerate(zip(models, heldout, strict=True))
+        for name, model, series in zip(names, models, heldout, strict=True)
     ]
 
 
@@ -128,5 +129,5 @@ def operating_thresholds(models: ModelSet, awareness: AwarenessSection) -> list[
         )
     columns = models.column_indices()
     series = [np.asarray(h)[:, columns] for h in models.heldout]
-    thetas = heldout_theta(models.models, series, awareness, models.heldout_seed)
+    thetas = heldout_theta(models.models, series, awareness, models.heldout_seed, models.names)
     return [rule.apply(theta) for theta in thetas]

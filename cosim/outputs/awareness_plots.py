@@ -23,8 +23,10 @@ def shade_abnormal(ax: plt.Axes, series: PairSeries) -> None:
         ax.axvspan(series.time_s[start], series.time_s[stop - 1], color="tab:red", alpha=0.15)
 
 
-def plot_theta(curves: Curves, names: Sequence[str], threshold: float, out_dir: Path) -> Path:
-    """``abnormality.png``: one panel per (observer, observed) pair."""
+def plot_theta(
+    curves: Curves, names: Sequence[str], thresholds: Sequence[float], out_dir: Path
+) -> Path:
+    """``abnormality.png``: one panel per (observer, observed) pair (threshold per observed)."""
     pairs = sorted(curves, key=lambda pair: (pair[1], pair[0] != pair[1], pair[0]))
     fig, axes = plt.subplots(len(pairs), 1, figsize=(11, 2.2 * len(pairs)), squeeze=False)
     for ax, pair in zip(axes[:, 0], pairs, strict=True):
@@ -34,14 +36,16 @@ def plot_theta(curves: Curves, names: Sequence[str], threshold: float, out_dir: 
         ax.plot(series.time_s, series.score, lw=0.8, color="tab:blue", label="θ (held)")
         got = series.evidence
         ax.plot(series.time_s[got], series.score[got], ".", ms=1.5, color="tab:blue")
-        ax.axhline(threshold, color="tab:blue", ls=":", label=f"threshold {threshold:g}")
+        threshold = thresholds[j]
+        ax.axhline(threshold, color="tab:blue", ls=":", label=f"threshold {threshold:.3g}")
         who = "own filter" if i == j else f"seen by {names[i]}"
         ax.set_title(f"{names[j]} ({who})", fontsize=9)
         ax.set_ylim(0, 1.02)
         ax.set_ylabel("Hellinger θ")
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("time (s)")
-    axes[0, 0].legend(loc="upper left", fontsize=7)
+    for ax in axes[:, 0]:
+        ax.legend(loc="upper left", fontsize=7)
     fig.tight_layout()
     path = out_dir / "abnormality.png"
     save_figure(fig, path)

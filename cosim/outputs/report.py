@@ -54,19 +54,43 @@ def number(value: float | None, digits: int = 4) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
+def delay_text(d: Mapping[str, Any]) -> str:
+    """Detection delay in seconds, "not detected", or a dash without an abnormal interval."""
+    if d.get("abnormal_samples", 0) == 0:
+        return "-"
+    return number(d.get("detection_delay_s"), 2) if d.get("detected") else "not detected"
+
+
 def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
     """Detection quality per (observer, observed) pair as a table."""
     rows = [
         [
             str(d["observer"]),
             str(d["observed"]),
-            number(d["auc"]),
-            number(d["acc"]),
-            number(d["detection_delay_s"], 2),
-            number(d["mean_theta_normal"], 3),
-            number(d["evidence_ratio"], 4),
+            number(d.get("auc")),
+            number(d.get("tpr_at_fpr_0.05"), 3),
+            number(d.get("threshold"), 3),
+            number(d.get("acc")),
+            number(d.get("acc_never_fire")),
+            delay_text(d),
+            number(d.get("false_alarms_per_minute"), 2),
+            number(d.get("mean_theta_normal"), 3),
+            number(d.get("evidence_ratio"), 4),
         ]
         for d in detection
     ]
-    header = ["observer", "observed", "AUC", "ACC", "delay s", "mean θ normal", "evidence"]
+    m = detection[0].get("detection_samples", 1) if detection else 1
+    header = [
+        "observer",
+        "observed",
+        "AUC",
+        "TPR@FPR≤.05",
+        "threshold",
+        "ACC",
+        "ACC never-fire",
+        f"delay s ({m} in a row)",
+        "false alarms/min",
+        "mean θ normal",
+        "evidence",
+    ]
     return format_table(header, rows)

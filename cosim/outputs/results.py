@@ -62,11 +62,25 @@ def build_summary(done: CompletedRun) -> dict[str, Any]:
     if done.bank is not None:
         metrics, _ = done.bank.evaluate()
         summary["detection"] = metrics
+        aw = scenario.awareness
         summary["awareness"] = {
-            "share": scenario.awareness.share,
-            "n_particles": scenario.awareness.n_particles,
-            "observe": list(scenario.awareness.observe),
+            "share": aw.share,
+            "n_particles": aw.n_particles,
+            "observe": list(aw.observe),
             "frames_by_content": dict(done.bank.sent_kinds),
+            "threshold_rule": aw.threshold,
+            "thresholds": dict(zip(sim.names, done.bank.thresholds or (), strict=True)),
+            "detection_samples": aw.detection_samples,
+            "evaluation_samples": aw.evaluation_samples,
+            "filter": {
+                "jump_probability": aw.jump_probability,
+                "aggregate": aw.aggregate,
+                "obs_noise_scale": aw.obs_noise_scale,
+                "obs_noise_std": list(aw.obs_noise_std),
+                "position_noise": aw.position_noise,
+                "state_nodes": aw.state_nodes,
+                "derivative_nodes": aw.derivative_nodes,
+            },
         }
     return summary
 
@@ -127,7 +141,7 @@ def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) ->
         },
     )
     if plots:
-        plot_theta(curves, sim.names, sim.scenario.awareness.threshold, out_dir)
+        plot_theta(curves, sim.names, bank.thresholds or (), out_dir)
         plot_roc(curves, sim.names, out_dir)
 
 

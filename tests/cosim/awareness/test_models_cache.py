@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
+import stat
 from pathlib import Path
 
+import numpy as np
 import pytest
 from awareness_paths import EMERGENCY, SCENARIOS
 
 from cosim.api import load_scenario
 from cosim.awareness.models import load_models, obtain_models
+from cosim.awareness.threshold import operating_thresholds
 from cosim.cli import main
 from cosim.errors import ModelFileError
 
@@ -79,3 +84,62 @@ def test_corrupt_or_mismatched_models_are_clear_errors(
     )
     with pytest.raises(ModelFileError, match=r"awareness\.observe"):
         obtain_models(scenario)
+
+
+def test_a_corrupt_cache_entry_is_rebuilt(tmp_path: Path) -> None:
+    training = short_training(tmp_path, seed=7)
+    overrides = [f"awareness.training={training}", f"awareness.cache_dir={tmp_path / 'cache'}"]
+    scenario = load_scenario(EMERGENCY, overrides)
+    first = obtain_models(scenario)
+    (entry,) = (tmp_path / "cache").iterdir()
+    (entry / "leader.npz").write_bytes(b"half a file")
+    again = obtain_models(scenario)
+    assert again.origin == "trained"  # rebuilt, not an error on every run
+    assert again.models[0].equals(first.models[0])
+    assert obtain_models(scenario).origin == "cache"
+
+
+def test_a_pickled_model_file_is_refused_without_pickle_advice(
+    model_dir: Path, tmp_path: Path
+) -> None:
+    broken = tmp_path / "pickled"
+    shutil.copytree(model_dir, broken)
+    with (broken / "leader.npz").open("wb") as handle:
+        np.savez(
+            handle, format_version=np.asarray(1), checksum=np.asarray([{"a": 1}], dtype=object)
+        )
+    with pytest.raises(ModelFileError) as info:
+        load_models(broken)
+    message = str(info.value)
+    assert "allow_pickle" not in message and "pickle" not in message.lower()
+    assert message.count("leader.npz") == 1  # the path once
+    assert "cosim train" in message
+
+
+def test_model_files_follow_the_umask(tmp_path: Path) -> None:
+    training = short_training(tmp_path, seed=7)
+    old = os.umask(0o027)
+    try:
+        main(["train", str(training), "--out", str(tmp_path / "m")])
+    finally:
+        os.umask(old)
+    for name in ("leader.npz", "follower.npz"):
+        assert stat.S_IMODE((tmp_path / "m" / name).stat().st_mode) == 0o640
+
+
+def test_an_old_model_set_loads_and_the_paper_threshold_names_its_version(
+    model_dir: Path, tmp_path: Path
+) -> None:
+    old = tmp_path / "v1"
+    shutil.copytree(model_dir, old)
+    (old / "heldout.npz").unlink()
+    manifest = json.loads((old / "manifest.json").read_text())
+    del manifest["set_version"], manifest["heldout_seed"]
+    (old / "manifest.json").write_text(json.dumps(manifest))
+    models = load_models(old)
+    assert models.set_version == 1 and models.heldout is None
+    fixed = load_scenario(EMERGENCY, [f"awareness.model_dir={old}", "awareness.threshold=0.3"])
+    assert operating_thresholds(models, fixed.awareness) == [0.3, 0.3]
+    paper = load_scenario(EMERGENCY, [f"awareness.model_dir={old}"])
+    with pytest.raises(ModelFileError, match=r"version 1 .*held-out.*version 2"):
+        operating_thresholds(models, paper.awareness)

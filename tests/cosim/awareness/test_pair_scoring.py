@@ -7,7 +7,7 @@ import pytest
 from sklearn.metrics import roc_auc_score
 
 from cosim.awareness.bank import LinkEstimator
-from cosim.awareness.evaluation import detection_delay_s, evaluate_pairs, hold_last, pair_series
+from cosim.awareness.evaluation import evaluate_pairs, hold_last, pair_series
 
 
 def loop_hold_last(values: list[float], initial: float) -> list[float]:
@@ -62,9 +62,14 @@ def test_lost_samples_hold_the_observers_last_theta() -> None:
     assert series.score.tolist() == [0.0, 0.2, 0.9, 0.9, 0.1, 0.1]
     assert series.evidence.tolist() == [False, True, True, False, True, False]
     assert series.label.tolist() == [False, False, True, True, False, False]
-    # onset at 0.25 s; the first θ ≥ 0.4 on or after it is computed at 0.31 s
-    assert detection_delay_s(v, 1, 0, 0.25, 0.4) == pytest.approx(0.06)
-    assert detection_delay_s(v, 1, 0, 0.25, 0.95) is None
+    # onset at sample 2 (0.25 s); its θ 0.9 was computed at 0.31 s, when the observer knew it
+    assert series.known_s.tolist() == pytest.approx([0.05, 0.16, 0.31, 0.35, 0.46, 0.55])
+    metrics, _ = evaluate_pairs(v, samples, ["a", "b"], [0.4, 0.4], consecutive=1)
+    seen = next(m for m in metrics if (m["observer"], m["observed"]) == ("b", "a"))
+    assert seen["detection_delay_s"] == pytest.approx(0.06)
+    metrics, _ = evaluate_pairs(v, samples, ["a", "b"], [0.4, 0.4], consecutive=3)
+    seen = next(m for m in metrics if (m["observer"], m["observed"]) == ("b", "a"))
+    assert seen["detection_delay_s"] is None and not seen["detected"]  # label ends first
 
 
 def test_pair_metrics_match_sklearn() -> None:
@@ -80,10 +85,11 @@ def test_pair_metrics_match_sklearn() -> None:
         "abnormal": labels,
     }
     v = views([(0, 0, i, i * 0.1, float(theta[i])) for i in range(k)])
-    metrics, curves = evaluate_pairs(v, samples, ["leader"], threshold=0.4)
+    metrics, curves = evaluate_pairs(v, samples, ["leader"], [0.4])
     assert metrics[0]["auc"] == pytest.approx(roc_auc_score(labels, theta), abs=1e-12)
     assert metrics[0]["acc"] == pytest.approx(np.mean((theta >= 0.4) == labels))
     assert metrics[0]["abnormal_from_s"] == pytest.approx(15.0)
+    assert metrics[0]["threshold"] == 0.4
     assert curves[(0, 0)][1] is not None
 
 
