@@ -25,10 +25,13 @@ class CalibratedDefaults:
     """
 
     state_nodes: int = 35
-    derivative_nodes: int = 35
-    obs_noise_scale: float = 10.0
-    jump_probability: float = 0.02
+    derivative_nodes: int = 4
+    obs_noise_scale: float = 8.0
+    jump_probability: float = 0.0
     aggregate: str = "minimum"
+    """Not calibrated (the likelihood does not depend on it): with the minimum, each step's θ
+    is a monotone function of the best particle's Bhattacharyya distance, so θ says whether
+    any hypothesis of the filter explains the observation."""
 
 
 DEFAULT_FILTER = CalibratedDefaults()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
 
-from agents.abnormality import hellinger_distance
+from agents.abnormality import Aggregate, hellinger_distance
 from agents.learning import DBNModel
 from agents.mjpf import MJPF, MJPFConfig, PositionNoise
 from tests.agents.learning.synthetic import standard_scenario
@@ -89,7 +89,12 @@ class LoopMJPF:
             post_covs.append(i_kh @ p @ i_kh.T + k @ self.r @ k.T)
             self.log_w[i] += multivariate_normal(np.zeros(d), s).logpdf(y)
             thetas.append(float(hellinger_distance(self.h @ mu, self.h @ p @ self.h.T, zn, self.r)))
+        lw_post = np.array(self.log_w)
+        top = lw_post.max()
+        out["log_likelihood"] = float(top + np.log(np.sum(np.exp(lw_post - top))))
         out["theta"] = float(np.dot(w_prior, thetas))
+        out["theta_minimum"] = float(min(thetas))
+        out["theta_map"] = float(thetas[int(np.argmax(lw_post))])
         pred_words = np.zeros(m.n_words)
         for i in range(n):
             pred_words[new_words[i]] += w_prior[i]
@@ -123,12 +128,28 @@ class LoopMJPF:
         return out
 
 
-@pytest.mark.parametrize("noise", [PositionNoise.POOLED, PositionNoise.WORD])
-def test_vectorised_mjpf_equals_loop(noise: PositionNoise) -> None:
+THETA_OF = {
+    Aggregate.WEIGHTED_MEAN: "theta",
+    Aggregate.MINIMUM: "theta_minimum",
+    Aggregate.MAP: "theta_map",
+}
+
+
+@pytest.mark.parametrize(
+    ("noise", "aggregate"),
+    [
+        (PositionNoise.POOLED, Aggregate.WEIGHTED_MEAN),
+        (PositionNoise.WORD, Aggregate.WEIGHTED_MEAN),
+        (PositionNoise.POOLED, Aggregate.MINIMUM),
+        (PositionNoise.POOLED, Aggregate.MAP),
+    ],
+)
+def test_vectorised_mjpf_equals_loop(noise: PositionNoise, aggregate: Aggregate) -> None:
     sc = standard_scenario()
     model = sc.model
     obs = sc.stop_run.observations[330:430]  # normal driving, then the emergency stop
-    filt = MJPF(model, 30, np.random.default_rng(21), MJPFConfig(position_noise=noise))
+    config = MJPFConfig(position_noise=noise, aggregate=aggregate)
+    filt = MJPF(model, 30, np.random.default_rng(21), config)
     filt.step(obs[0])
     # the filter's effective Q and R, rebuilt independently from the model and the defaults
     d = model.n_columns
@@ -162,7 +183,8 @@ def test_vectorised_mjpf_equals_loop(noise: PositionNoise) -> None:
         if z is None:
             assert np.isnan(got.theta) and np.isnan(got.discrete_abnormality)
         else:
-            assert got.theta == pytest.approx(want["theta"], abs=1e-9)
+            assert got.theta == pytest.approx(want[THETA_OF[aggregate]], abs=1e-9)
+            assert got.log_likelihood == pytest.approx(want["log_likelihood"], abs=1e-8)
             assert got.discrete_abnormality == pytest.approx(want["discrete"], abs=1e-7)
         assert got.resampled == want["resampled"]
         n_resampled += int(got.resampled)

@@ -19,16 +19,28 @@ def metrics_of(scenario_overrides: list[str]) -> dict[tuple[str, str], dict[str,
 
 
 def test_default_emergency_stop_is_detected_by_both_vehicles(model_dir: Path) -> None:
-    m = metrics_of([f"awareness.model_dir={model_dir}"])
-    own_leader = m[("leader", "leader")]
+    """A floor a broken filter fails: seed 1, no loss, the calibrated defaults.
+
+    Measured with these models: the follower's view of the leader AUC 0.999, TPR 1.0 at
+    FPR ≤ 0.05, balanced accuracy 0.99, delay 0.2 s (3 samples), 0.35 false alarms per minute,
+    mean normal θ 0.16; the follower's own model AUC 0.96.
+    """
+    m = metrics_of([f"awareness.model_dir={model_dir}", "radio.ideal=true"])
     seen_leader = m[("follower", "leader")]
     own_follower = m[("follower", "follower")]
-    assert float(own_leader["auc"]) >= 0.85
-    assert float(seen_leader["auc"]) >= 0.85
-    assert seen_leader["detection_delay_s"] is not None
-    assert float(seen_leader["detection_delay_s"]) < 2.0
+    assert float(seen_leader["auc"]) >= 0.98
+    assert float(seen_leader["tpr_at_fpr_0.05"]) >= 0.95
+    assert float(seen_leader["balanced_accuracy"]) >= 0.95
+    assert float(seen_leader["acc"]) > float(seen_leader["acc_never_fire"])
+    assert float(seen_leader["mean_theta_normal"]) <= 0.2
+    assert seen_leader["detected"]
+    # three samples in a row from the onset: at least 0.2 s, and well before the stop ends
+    assert 0.2 - 1e-9 <= float(seen_leader["detection_delay_s"]) < 1.0
+    assert float(seen_leader["false_alarms_per_minute"]) < 1.0
+    # the paper's rule: twice the mean θ of the held-out normal run (about 0.2 by calibration)
+    assert 0.25 < float(seen_leader["threshold"]) < 0.4
     # the follower's own model registers its own slow-down
-    assert float(own_follower["auc"]) >= 0.7
+    assert float(own_follower["auc"]) >= 0.9
     assert float(own_follower["mean_theta_abnormal"]) > float(own_follower["mean_theta_normal"])
 
 
