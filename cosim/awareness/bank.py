@@ -314,5 +314,6 @@ class AwarenessBank:
                 self.thresholds or (),
                 consecutive=self.awareness.detection_samples,
                 window=self.awareness.evaluation_samples,
+                policy=self.awareness.lost_samples,
             )
         return self._evaluation

@@ -9,6 +9,11 @@ a step it never got evidence for (the frame was lost) the observer still holds i
 value, so losses cost detection quality as they would in a vehicle; before its first evidence the
 score is 0. Labels are *j*'s ground truth at its sample *k*. The detection time of a sample is
 when the observer had its θ (the frame's arrival; the sample's own time when it was held).
+
+Lost-sample policies (how a sample without evidence is scored, :data:`LOST_SAMPLE_POLICIES`):
+``hold`` keeps the last θ (the default, above), ``drop`` leaves the sample out of scoring and
+``zero`` scores it θ = 0. All three come from the same records, so ``summary.json`` reports
+them side by side for every pair.
 """
 
 from __future__ import annotations
@@ -21,6 +26,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.evaluation import RocCurve, detection_metrics, evaluation_window, roc_curve
+
+LOST_SAMPLE_POLICIES = ("hold", "drop", "zero")
+"""Scoring-only policies for samples the observer never got evidence for."""
 
 
 @dataclass(frozen=True)
@@ -36,6 +44,34 @@ class PairSeries:
     """True where the observer had evidence for that very sample."""
     known_s: NDArray[np.float64]
     """When the observer had the score of each sample (arrival, or the sample time if held)."""
+
+    def with_policy(self, policy: str) -> PairSeries:
+        """The series scored under a lost-sample policy (``hold`` is how it is built)."""
+        if policy == "hold":
+            return self
+        if policy == "zero":
+            score = np.where(self.evidence, self.score, 0.0)
+            return PairSeries(
+                self.observer,
+                self.observed,
+                self.time_s,
+                score,
+                self.label,
+                self.evidence,
+                self.known_s,
+            )
+        if policy == "drop":
+            keep = self.evidence
+            return PairSeries(
+                self.observer,
+                self.observed,
+                self.time_s[keep],
+                self.score[keep],
+                self.label[keep],
+                self.evidence[keep],
+                self.known_s[keep],
+            )
+        raise ValueError(f"expected a lost-sample policy in {LOST_SAMPLE_POLICIES}, got {policy!r}")
 
     def window(self, n_samples: int) -> PairSeries:
         """The ``n_samples`` centred on the abnormal interval (0: all), see evaluation_window."""
@@ -94,6 +130,7 @@ def evaluate_pairs(
     *,
     consecutive: int = 1,
     window: int = 0,
+    policy: str = "hold",
 ) -> tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]:
     """Detection metrics for every (observer, observed) pair.
 
@@ -104,6 +141,8 @@ def evaluate_pairs(
     thresholds : one operating threshold per observed vehicle
     consecutive : samples at or above the threshold that make a detection (m)
     window : samples scored around the abnormal interval (0: the whole run)
+    policy : the lost-sample policy of the main figures; every policy of
+        :data:`LOST_SAMPLE_POLICIES` is also reported under ``lost_sample_policies``
 
     Returns
     -------
@@ -119,7 +158,8 @@ def evaluate_pairs(
     n = len(names)
     for i in range(n):
         for j in range(n):
-            series = pair_series(views, samples, i, j).window(window)
+            held = pair_series(views, samples, i, j).window(window)
+            series = held.with_policy(policy)
             both = 0 < int(series.label.sum()) < series.label.size
             curve = roc_curve(series.score, series.label) if both else None
             entry: dict[str, Any] = {
@@ -136,6 +176,7 @@ def evaluate_pairs(
                 else None,
                 "threshold": float(thresholds[j]),
                 "detection_samples": consecutive,
+                "lost_sample_policy": policy,
             }
             if series.score.size:
                 entry.update(
@@ -148,6 +189,24 @@ def evaluate_pairs(
                         series.known_s,
                     )
                 )
+                entry["lost_sample_policies"] = {
+                    name: policy_figures(held.with_policy(name), float(thresholds[j]), consecutive)
+                    for name in LOST_SAMPLE_POLICIES
+                }
             metrics.append(entry)
             curves[(i, j)] = (series, curve)
     return metrics, curves
+
+
+POLICY_FIGURES = ("auc", "acc", "balanced_accuracy", "tpr_at_fpr_0.05", "detection_delay_s")
+"""The figures reported per lost-sample policy."""
+
+
+def policy_figures(series: PairSeries, threshold: float, consecutive: int) -> dict[str, Any]:
+    """The main detection figures of a series scored under one policy (None when empty)."""
+    if series.score.size == 0:
+        return dict.fromkeys(POLICY_FIGURES)
+    figures = detection_metrics(
+        series.time_s, series.score, series.label, threshold, consecutive, series.known_s
+    )
+    return {key: figures[key] for key in POLICY_FIGURES}

@@ -83,6 +83,13 @@ class AwarenessSection:
             min=0,
         ),
     )
+    lost_samples: str = field(
+        default="hold",
+        metadata=meta(
+            "how a sample whose frame was lost is scored: hold the last θ | drop it | θ = 0",
+            choices=("hold", "drop", "zero"),
+        ),
+    )
     heldout_seed_offset: int = field(
         default=1,
         metadata=meta(

@@ -72,6 +72,7 @@ def build_summary(done: CompletedRun) -> dict[str, Any]:
             "thresholds": dict(zip(sim.names, done.bank.thresholds or (), strict=True)),
             "detection_samples": aw.detection_samples,
             "evaluation_samples": aw.evaluation_samples,
+            "lost_samples": aw.lost_samples,
             "filter": {
                 "jump_probability": aw.jump_probability,
                 "aggregate": aw.aggregate,

@@ -104,3 +104,33 @@ def test_link_estimator_counts_what_never_arrived() -> None:
     assert est.loss_ratio(1, 30) == 1.0  # vehicle 1 fell silent after its sample 19
     assert est.farthest_m(0, (0.0, 0.0)) == pytest.approx(57.0)
     assert LinkEstimator(2, 10).worst_loss_ratio(0, 0) == 0.0
+
+
+def test_lost_sample_policies_on_a_constructed_delivery_pattern() -> None:
+    samples = grid(8, [False, False, False, True, True, True, False, False])
+    # delivered: 1, 2, 4, 6 (0 initialises with NaN; 3, 5 and 7 lost)
+    v = views(
+        [
+            (1, 0, 0, 0.06, np.nan),
+            (1, 0, 1, 0.16, 0.1),
+            (1, 0, 2, 0.26, 0.2),
+            (1, 0, 4, 0.46, 0.8),
+            (1, 0, 6, 0.66, 0.3),
+        ]
+    )
+    held = pair_series(v, samples, observer=1, observed=0)
+    assert held.with_policy("hold").score.tolist() == [0.0, 0.1, 0.2, 0.2, 0.8, 0.8, 0.3, 0.3]
+    assert held.with_policy("zero").score.tolist() == [0.0, 0.1, 0.2, 0.0, 0.8, 0.0, 0.3, 0.0]
+    dropped = held.with_policy("drop")
+    assert dropped.score.tolist() == [0.1, 0.2, 0.8, 0.3]
+    assert dropped.label.tolist() == [False, False, True, False]
+    with pytest.raises(ValueError, match="policy"):
+        held.with_policy("guess")
+    metrics, _ = evaluate_pairs(v, samples, ["a", "b"], [0.5, 0.5], policy="zero")
+    seen = next(m for m in metrics if (m["observer"], m["observed"]) == ("b", "a"))
+    side = seen["lost_sample_policies"]
+    assert seen["auc"] == side["zero"]["auc"]  # the main figures follow the chosen policy
+    # hold: abnormal {0.2, 0.8, 0.8} vs normal {0, 0.1, 0.2, 0.3, 0.3}
+    assert side["hold"]["auc"] == pytest.approx(roc_auc_score(samples["abnormal"], held.score))
+    assert side["drop"]["auc"] == pytest.approx(1.0)
+    assert side["zero"]["acc"] == pytest.approx(6 / 8)
