@@ -64,6 +64,10 @@ class PositionNoise(StrEnum):
 class MJPFConfig:
     """Parameters of the MJPF (variances in normalised units: raw / training span).
 
+    The defaults of ``obs_noise_scale``, ``jump_probability`` and ``aggregate`` are those the
+    calibration on normal driving chose (:mod:`agents.calibration`; the co-simulation's
+    ``[awareness]`` defaults take them from here).
+
     Attributes
     ----------
     obs_noise_scale : float or (d,) sequence
@@ -78,7 +82,7 @@ class MJPFConfig:
         Resample (systematically) when the effective sample size drops below this fraction of
         the particle count.
     aggregate : Aggregate
-        Particle aggregation of θ (weighted mean by default).
+        Particle aggregation of θ (the minimum by default).
     kl_smoothing : float
         Uniform mixing weight of :func:`agents.abnormality.symmetric_kl`.
     jump_probability : float
@@ -91,14 +95,14 @@ class MJPFConfig:
         :class:`PositionNoise`); the rate blocks are always the word's own.
     """
 
-    obs_noise_scale: float | tuple[float, ...] = 10.0
+    obs_noise_scale: float | tuple[float, ...] = 8.0
     obs_noise_var: float | tuple[float, ...] | None = None
     extra_process_pos_var: float | tuple[float, ...] | None = None
     resample_threshold: float = 0.5
-    aggregate: Aggregate = Aggregate.WEIGHTED_MEAN
+    aggregate: Aggregate = Aggregate.MINIMUM
     kl_smoothing: float = 1e-6
     position_noise: PositionNoise = PositionNoise.POOLED
-    jump_probability: float = 0.02
+    jump_probability: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from agents.mjpf import MJPFConfig
 from cosim.config.schema import meta
 from cosim.errors import Problem
 
@@ -13,6 +14,9 @@ OBSERVABLE = ("x", "y", "steering", "power")
 SHARE_MODES = ("observations", "abnormality", "adaptive")
 AGGREGATES = ("weighted_mean", "minimum", "map")
 FALSE_ALARM_PREFIX = "false_alarm:"
+
+
+_FILTER = MJPFConfig()
 
 
 @dataclass(frozen=True)
@@ -26,9 +30,9 @@ class CalibratedDefaults:
 
     state_nodes: int = 35
     derivative_nodes: int = 4
-    obs_noise_scale: float = 8.0
-    jump_probability: float = 0.0
-    aggregate: str = "minimum"
+    obs_noise_scale: float = float(_FILTER.obs_noise_scale)  # type: ignore[arg-type]
+    jump_probability: float = _FILTER.jump_probability
+    aggregate: str = str(_FILTER.aggregate)
     """Not calibrated (the likelihood does not depend on it): with the minimum, each step's θ
     is a monotone function of the best particle's Bhattacharyya distance, so θ says whether
     any hypothesis of the filter explains the observation."""

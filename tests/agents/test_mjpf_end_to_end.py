@@ -23,9 +23,9 @@ def test_normal_lap_has_low_abnormality() -> None:
     theta = r.theta[1:]
     mean = float(np.mean(theta))
     logger.info("held-out normal lap: mean θ %.3f, 95th pct %.3f", mean, np.percentile(theta, 95))
-    # measured 0.22-0.23 (the paper saw ≈ 0.2); ≈5 % false alarms at the paper's threshold
-    assert mean < 0.3
-    assert np.mean(theta > THRESHOLD) < 0.1
+    # measured 0.168 (the paper saw ≈ 0.2); 1.1 % of samples above the paper's threshold
+    assert mean < 0.2
+    assert np.mean(theta > THRESHOLD) < 0.03
     # the filter follows the vehicle: position error small against the 38 m track
     err_m = np.hypot(*(r.updated_state[1:, :2] - sc.normal_lap.observations[1:, :2]).T)
     assert np.median(err_m) < 0.3
@@ -40,12 +40,12 @@ def test_emergency_stop_is_detected() -> None:
     inside = theta[labels]
     # θ rises above the threshold inside the abnormal interval, and most of it is flagged
     assert inside.max() > THRESHOLD
-    assert np.mean(inside > THRESHOLD) > 0.4  # measured 0.49-0.54 over seeds
+    assert np.mean(inside > THRESHOLD) > 0.9  # measured 1.00
     first = np.flatnonzero(labels)[0]
     assert np.any(theta[first : first + 10] > THRESHOLD)  # within a second of braking
     area = auc(theta, labels)
     assert abs(area - roc_auc_score(labels, theta)) < 1e-12
     logger.info("stop run: AUC %.3f, ACC@0.4 %.3f", area, accuracy(theta, labels, THRESHOLD))
-    # measured AUC 0.94-0.96, ACC 0.90-0.92 over 4 data x 3 filter seeds
-    assert area >= 0.85
-    assert accuracy(theta, labels, THRESHOLD) > 0.85
+    # measured AUC 0.992 with the calibrated defaults (0.954 before the position floor fix)
+    assert area >= 0.97
+    assert accuracy(theta, labels, THRESHOLD) > 0.9

@@ -148,12 +148,12 @@ def test_vectorised_mjpf_equals_loop(noise: PositionNoise, aggregate: Aggregate)
     sc = standard_scenario()
     model = sc.model
     obs = sc.stop_run.observations[330:430]  # normal driving, then the emergency stop
-    config = MJPFConfig(position_noise=noise, aggregate=aggregate)
+    config = MJPFConfig(position_noise=noise, aggregate=aggregate, jump_probability=0.02)
     filt = MJPF(model, 30, np.random.default_rng(21), config)
     filt.step(obs[0])
     # the filter's effective Q and R, rebuilt independently from the model and the defaults
     d = model.n_columns
-    r_diag = 10.0 * model.innovation_var
+    r_diag = config.obs_noise_scale * model.innovation_var
     np.testing.assert_allclose(filt.obs_cov, np.diag(r_diag), rtol=1e-15)
     q = np.array(model.word_process_cov)
     if noise is PositionNoise.POOLED:
