@@ -35,10 +35,12 @@ import simpy
 from numpy.typing import NDArray
 
 from agents.evaluation import RocCurve
-from agents.mjpf import MJPF, StepResult
+from agents.mjpf import MJPF as MJPFFilter
+from agents.mjpf import StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
-from cosim.awareness.threshold import mjpf_config, operating_thresholds
+from cosim.awareness.plugins import MJPF, DetectorResult, PluginFilter
+from cosim.awareness.threshold import mjpf_config, operating_thresholds, plugin_training
 from cosim.engine.hooks import Engine, FrameRequest
 from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
@@ -127,7 +129,12 @@ class ViewLog:
         self.rows: list[tuple[int, int, int, float, float, float, int, int]] = []
 
     def add(
-        self, observer: int, observed: int, time_s: float, result: StepResult, source: int
+        self,
+        observer: int,
+        observed: int,
+        time_s: float,
+        result: StepResult | DetectorResult,
+        source: int,
     ) -> None:
         """Record one filter step's outcome."""
         self.rows.append(
@@ -216,18 +223,8 @@ class AwarenessBank:
         self.columns = models.column_indices()
         if self.thresholds is None:
             self.thresholds = tuple(operating_thresholds(models, self.awareness))
-        configs = [mjpf_config(self.awareness, m) for m in models.models]
-        self.filters = [
-            [
-                MJPF(
-                    models.models[j],
-                    self.awareness.n_particles,
-                    sim.streams.generator(Purpose.FILTER, sim.names[j]),
-                    configs[j],
-                )
-                for j in range(self.n)
-            ]
-            for _ in range(self.n)
+        self.filters: list[list[Any]] = [
+            [self._make_filter(sim, j) for j in range(self.n)] for _ in range(self.n)
         ]
         self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
         self.views = ViewLog()
@@ -242,6 +239,16 @@ class AwarenessBank:
             for j in range(self.n):
                 process = self._own_filter(i) if i == j else self._remote_filter(i, j)
                 self.env.process(process)
+
+    def _make_filter(self, sim: Engine, j: int) -> Any:
+        """Observer-side filter of vehicle ``j``: the MJPF, or the plug-in detector."""
+        model = self.models.models[j]
+        rng = sim.streams.generator(Purpose.FILTER, sim.names[j])
+        if self.awareness.detector == MJPF:
+            config = mjpf_config(self.awareness, model)
+            return MJPFFilter(model, self.awareness.n_particles, rng, config)
+        training = plugin_training(self.models, self.awareness)[j]
+        return PluginFilter(self.awareness.detector, training, model.dt_s, rng)
 
     def on_sample(self, sample: Sample) -> None:
         """Queue ``sample`` for its vehicle's own filter (which then decides the frame)."""
@@ -267,7 +274,7 @@ class AwarenessBank:
                 self.views.add(i, i, self.env.now, result, ViewSource.OWN_FILTER)
             self._share(i, sample, results[-1])
 
-    def _share(self, i: int, sample: Sample, own: StepResult) -> None:
+    def _share(self, i: int, sample: Sample, own: StepResult | DetectorResult) -> None:
         position = (float(sample.observation[0]), float(sample.observation[1]))
         if self._send_observations(i, sample.index, position):
             self.sent_kinds["observations"] += 1

@@ -46,6 +46,7 @@ logger = logging.getLogger(__name__)
 
 MANIFEST = "manifest.json"
 HELDOUT = "heldout.npz"
+TRAINING = "training.npz"
 SET_VERSION = 2
 """Version of the model-set layout: 1 = models only, 2 = models + held-out normal run."""
 
@@ -68,6 +69,9 @@ class ModelSet:
         for a set written before it existed.
     heldout_seed : int
         Seed of the held-out run (-1 when there is none).
+    training : tuple of (T, 4) float arrays, or None
+        Every vehicle's raw training observations (plug-in detectors are fitted on them);
+        None for a set written before they were stored.
     set_version : int
         Layout version the set was read from (:data:`SET_VERSION` when written now).
     source : str
@@ -80,6 +84,7 @@ class ModelSet:
     origin: str
     heldout: tuple[np.ndarray, ...] | None = None
     heldout_seed: int = -1
+    training: tuple[np.ndarray, ...] | None = None
     set_version: int = SET_VERSION
     source: str = ""
 
@@ -137,6 +142,7 @@ def train_models(training: Scenario, awareness: AwarenessSection) -> ModelSet:
         "trained",
         heldout=tuple(held[name] for name in series),
         heldout_seed=heldout.scenario.seed,
+        training=tuple(series.values()),
     )
 
 
@@ -157,6 +163,8 @@ def save_models(
             model.save(staging / f"{name}.npz")
         if models.heldout is not None:
             save_arrays(staging / HELDOUT, dict(zip(models.names, models.heldout, strict=True)))
+        if models.training is not None:
+            save_arrays(staging / TRAINING, dict(zip(models.names, models.training, strict=True)))
         manifest = {
             "set_version": SET_VERSION if models.heldout is not None else 1,
             "heldout_seed": models.heldout_seed,
@@ -199,9 +207,10 @@ def load_models(model_dir: Path, origin: str = "model_dir") -> ModelSet:
         except OSError as exc:
             raise ModelFileError(f"{path}: cannot read the model file ({exc.strerror})") from None
     version = int(manifest.get("set_version", 1))
-    heldout = None
+    heldout = training = None
     if version >= 2:
         heldout = load_heldout(model_dir / HELDOUT, names)
+        training = load_heldout(model_dir / TRAINING, names)
     return ModelSet(
         names,
         tuple(models),
@@ -209,6 +218,7 @@ def load_models(model_dir: Path, origin: str = "model_dir") -> ModelSet:
         origin,
         heldout=heldout,
         heldout_seed=int(manifest.get("heldout_seed", -1)),
+        training=training,
         set_version=version,
         source=str(model_dir),
     )
@@ -221,14 +231,14 @@ def save_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
 
 
 def load_heldout(path: Path, names: tuple[str, ...]) -> tuple[np.ndarray, ...]:
-    """Read the held-out series of ``names`` (raise :class:`ModelFileError` if unusable)."""
+    """Read the stored series (held-out or training) of ``names`` (raise ModelFileError)."""
     try:
         with np.load(path, allow_pickle=False) as data:
             series = tuple(np.asarray(data[name], dtype=np.float64) for name in names)
     except FileNotFoundError:
-        raise ModelFileError(f"{path}: missing (the model set names a held-out run)") from None
+        raise ModelFileError(f"{path}: missing (the model set is version 2)") from None
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
-        raise ModelFileError(f"{path}: unreadable or corrupt held-out series") from None
+        raise ModelFileError(f"{path}: unreadable or corrupt series file") from None
     if any(s.ndim != 2 or s.shape[1] != len(OBSERVABLE) for s in series):
         raise ModelFileError(f"{path}: expected (T, {len(OBSERVABLE)}) arrays per vehicle")
     return series

@@ -20,6 +20,7 @@ from agents.abnormality import Aggregate
 from agents.learning.model import DBNModel
 from agents.mjpf import MJPFConfig, PositionNoise, run
 from cosim.awareness.models import SET_VERSION, ModelSet
+from cosim.awareness.plugins import MJPF, PluginFilter
 from cosim.config.awareness_section import FALSE_ALARM_PREFIX, AwarenessSection
 from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.errors import ModelFileError
@@ -129,5 +130,36 @@ def operating_thresholds(models: ModelSet, awareness: AwarenessSection) -> list[
         )
     columns = models.column_indices()
     series = [np.asarray(h)[:, columns] for h in models.heldout]
-    thetas = heldout_theta(models.models, series, awareness, models.heldout_seed, models.names)
+    if awareness.detector == MJPF:
+        thetas = heldout_theta(models.models, series, awareness, models.heldout_seed, models.names)
+    else:
+        thetas = plugin_heldout_theta(models, series, awareness)
     return [rule.apply(theta) for theta in thetas]
+
+
+def plugin_heldout_theta(
+    models: ModelSet, heldout: Sequence[NDArray[np.float64]], awareness: AwarenessSection
+) -> list[NDArray[np.float64]]:
+    """θ of a plug-in detector, fitted on each vehicle's training run, on its held-out run."""
+    streams = Streams(models.heldout_seed, Role.TRAINING)
+    out = []
+    for name, model, series, training in zip(
+        models.names, models.models, heldout, plugin_training(models, awareness), strict=True
+    ):
+        filt = PluginFilter(
+            awareness.detector, training, model.dt_s, streams.generator(Purpose.FILTER, name)
+        )
+        out.append(np.array([filt.step_at(k, row)[-1].theta for k, row in enumerate(series)]))
+    return out
+
+
+def plugin_training(models: ModelSet, awareness: AwarenessSection) -> list[NDArray[np.float64]]:
+    """Each vehicle's training series (observed columns) for fitting plug-in detectors."""
+    if models.training is None:
+        raise ModelFileError(
+            f"{models.source or 'models'}: model set version {models.set_version} carries no "
+            f"training series, which awareness.detector = {awareness.detector!r} is fitted on "
+            f"(version {SET_VERSION}); learn the models again with cosim train"
+        )
+    columns = models.column_indices()
+    return [np.asarray(t)[:, columns] for t in models.training]

@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from agents.detectors import DetectorSpecError, resolve_detector
 from agents.mjpf import MJPFConfig
 from cosim.config.schema import meta
 from cosim.errors import Problem
@@ -100,6 +101,13 @@ class AwarenessSection:
             "the held-out normal run is the training scenario with seed + this offset", min=1
         ),
     )
+    detector: str = field(
+        default="mjpf",
+        metadata=meta(
+            "the detector: mjpf (built-in) | kalman (built-in baseline) | "
+            '"package.module:Class" (a plug-in, see docs/awareness.md)'
+        ),
+    )
     n_particles: int = field(default=200, metadata=meta("particles per MJPF", min=1, max=100_000))
     jump_probability: float = field(
         default=DEFAULT_FILTER.jump_probability,
@@ -166,6 +174,11 @@ def resolve_awareness(
 ) -> AwarenessSection:
     """Check ``[awareness]`` and make its paths absolute."""
     check_threshold(section.threshold, problems)
+    if section.detector != "mjpf":
+        try:
+            resolve_detector(section.detector)
+        except DetectorSpecError as exc:
+            problems.append(Problem("awareness.detector", str(exc)))
     n_cols = len(section.observe)
     scale = section.obs_noise_scale
     if isinstance(scale, tuple) and len(scale) != n_cols:
