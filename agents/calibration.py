@@ -182,7 +182,7 @@ def heldout_point(
     return GridPoint(
         state_nodes=models[0].state_means.shape[0],
         derivative_nodes=models[0].derivative_means.shape[0],
-        obs_noise_scale=float(scale) if np.ndim(scale) == 0 else float(np.mean(scale)),
+        obs_noise_scale=float(np.mean(np.asarray(scale, dtype=np.float64))),
         jump_probability=config.jump_probability,
         log_likelihood=float(np.mean(lls)),
         mean_theta=tuple(thetas),

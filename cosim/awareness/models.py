@@ -300,14 +300,16 @@ def obtain_models(scenario: Scenario) -> ModelSet:
         training = load_scenario(awareness.training)
         key = cache_key(training, awareness)
         cached = Path(awareness.cache_dir) / f"models-{key[:20]}"
-        models = None
+        found: ModelSet | None = None
         if (cached / MANIFEST).is_file():
             try:
-                models = load_models(cached, origin="cache")
+                found = load_models(cached, origin="cache")
                 logger.info("using cached models %s", cached)
             except ModelFileError as exc:
                 logger.warning("rebuilding the corrupt model cache entry: %s", exc)
-        if models is None:
+        if found is not None:
+            models = found
+        else:
             logger.info("no usable cached models for %s: training", training.source)
             models = train_models(training, awareness)
             try:
