@@ -41,6 +41,7 @@ from cosim.engine.seeds import Purpose, Role, Streams
 from cosim.engine.worlds import vehicle_names
 from cosim.errors import ModelFileError, TrainingError
 from cosim.outputs.atomic import atomic_write_text, staged_directory
+from cosim.progress import activity
 
 logger = logging.getLogger(__name__)
 
@@ -310,8 +311,9 @@ def obtain_models(scenario: Scenario) -> ModelSet:
         if found is not None:
             models = found
         else:
-            logger.info("no usable cached models for %s: training", training.source)
-            models = train_models(training, awareness)
+            name = Path(training.source).name
+            with activity(f"training the awareness models from {name} (once, then cached)"):
+                models = train_models(training, awareness)
             try:
                 save_models(models, cached, key=key, force=cached.exists())
             except OSError as exc:

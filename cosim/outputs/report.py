@@ -17,9 +17,13 @@ def format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(lines)
 
 
+NONE = "—"
+"""Printed for a value that does not exist (nothing received, one class only)."""
+
+
 def ms(value: float | None) -> str:
     """Seconds as milliseconds text, or a dash."""
-    return "-" if value is None else f"{value * 1e3:.3f}"
+    return NONE if value is None else f"{value * 1e3:.3f}"
 
 
 def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
@@ -38,12 +42,21 @@ def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
                 ms(delay.get("max")),
             ]
         )
-    header = ["link", "sent", "received", "loss ratio", "delay mean ms", "p99 ms", "max ms"]
+    header = [
+        "link",
+        "frames sent",
+        "received",
+        "packet loss ratio",
+        "delay mean (ms)",
+        "delay p99 (ms)",
+        "delay max (ms)",
+    ]
     title = (
         f"{summary['scenario']} (seed {summary['seed']}): {summary['duration_s']:g} s simulated "
         f"in {wall_s:.2f} s wall"
     )
     text = f"{title}\n{format_table(header, rows)}"
+    text += "\ndelay: from a frame's creation to its reception, over the frames received"
     if "detection" in summary:
         text += "\n\n" + format_detection(summary["detection"])
     return text
@@ -51,18 +64,21 @@ def format_report(summary: Mapping[str, Any], wall_s: float) -> str:
 
 def number(value: float | None, digits: int = 4) -> str:
     """A number with ``digits`` decimals, or a dash."""
-    return "-" if value is None else f"{value:.{digits}f}"
+    return NONE if value is None else f"{value:.{digits}f}"
 
 
-def delay_text(d: Mapping[str, Any]) -> str:
-    """Detection delay in seconds, "not detected", or a dash without an abnormal interval."""
-    if d.get("abnormal_samples", 0) == 0:
-        return "-"
-    return number(d.get("detection_delay_s"), 2) if d.get("detected") else "not detected"
+def detection_delay(pair: Mapping[str, Any]) -> str:
+    """The detection delay (s), or why there is none."""
+    if pair.get("abnormal_from_s") is None:
+        return f"{NONE}, run ended before the event"
+    delay = pair.get("detection_delay_s")
+    if pair.get("detected", delay is not None) and delay is not None:
+        return f"{delay:.2f}"
+    return "not detected"
 
 
 def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
-    """Detection quality per (observer, observed) pair as a table."""
+    """Detection quality per (observer, observed) pair as a table, with a key to its columns."""
     rows = [
         [
             str(d["observer"]),
@@ -72,7 +88,7 @@ def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
             number(d.get("threshold"), 3),
             number(d.get("acc")),
             number(d.get("acc_never_fire")),
-            delay_text(d),
+            detection_delay(d),
             number(d.get("false_alarms_per_minute"), 2),
             number(d.get("mean_theta_normal"), 3),
             number(d.get("evidence_ratio"), 4),
@@ -84,13 +100,27 @@ def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
         "observer",
         "observed",
         "AUC",
-        "TPR@FPR≤.05",
+        "TPR at FPR≤0.05",
         "threshold",
         "ACC",
         "ACC never-fire",
-        f"delay s ({m} in a row)",
+        "detection delay (s)",
         "false alarms/min",
-        "mean θ normal",
-        "evidence",
+        "mean θ while normal",
+        "evidence ratio",
     ]
-    return format_table(header, rows)
+    key = [
+        "AUC: area under the ROC curve of θ against the observed vehicle's ground truth;",
+        "TPR at FPR≤0.05: share of abnormal samples flagged by a threshold flagging at most 5 %",
+        "  of normal ones;",
+        'threshold: the operating threshold on θ (awareness.threshold; "paper" = 2 × mean θ',
+        "  of the held-out normal run), per observed vehicle;",
+        "ACC: share of samples classified right at the threshold; ACC never-fire: the same for",
+        "  a detector that never fires (the share of normal samples);",
+        f"detection delay: from the abnormality's onset to the {m}-th consecutive sample at or",
+        '  above the threshold, as the observer got it; "not detected" if not before it ended;',
+        "false alarms/min: alarms raised in normal driving per minute of it;",
+        "evidence ratio: share of the observed vehicle's samples the observer computed θ for",
+        "  (own sample, or its frame arrived); for the others it held its last θ.",
+    ]
+    return format_table(header, rows) + "\n" + "\n".join(key)
