@@ -74,7 +74,7 @@ def detection_delay(pair: Mapping[str, Any]) -> str:
     delay = pair.get("detection_delay_s")
     if pair.get("detected", delay is not None) and delay is not None:
         return f"{delay:.2f}"
-    return "not detected"
+    return f"{NONE}, not detected before the abnormality ended"
 
 
 def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
@@ -118,7 +118,7 @@ def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
         "ACC: share of samples classified right at the threshold; ACC never-fire: the same for",
         "  a detector that never fires (the share of normal samples);",
         f"detection delay: from the abnormality's onset to the {m}-th consecutive sample at or",
-        '  above the threshold, as the observer got it; "not detected" if not before it ended;',
+        "  above the threshold, as the observer got it (not detected if not before it ended);",
         "false alarms/min: alarms raised in normal driving per minute of it;",
         "evidence ratio: share of the observed vehicle's samples the observer computed θ for",
         "  (own sample, or its frame arrived); for the others it held its last θ.",

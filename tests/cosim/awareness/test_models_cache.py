@@ -102,16 +102,18 @@ def test_a_corrupt_cache_entry_is_rebuilt(tmp_path: Path) -> None:
 def test_a_pickled_model_file_is_refused_without_pickle_advice(
     model_dir: Path, tmp_path: Path
 ) -> None:
-    broken = tmp_path / "pickled"
+    broken = tmp_path / "objects"
     shutil.copytree(model_dir, broken)
+    with np.load(model_dir / "leader.npz") as data:
+        arrays = {name: data[name] for name in data.files}
+    arrays["checksum"] = np.asarray([{"a": 1}], dtype=object)  # needs pickle to load
     with (broken / "leader.npz").open("wb") as handle:
-        np.savez(
-            handle, format_version=np.asarray(1), checksum=np.asarray([{"a": 1}], dtype=object)
-        )
+        np.savez(handle, **arrays)
     with pytest.raises(ModelFileError) as info:
         load_models(broken)
     message = str(info.value)
-    assert "allow_pickle" not in message and "pickle" not in message.lower()
+    advice = message.replace(str(broken), "")  # the test's own path says "pickled"
+    assert "allow_pickle" not in advice and "pickle" not in advice.lower()
     assert message.count("leader.npz") == 1  # the path once
     assert "cosim train" in message
 

@@ -32,7 +32,7 @@ def test_missing_detection_delay_says_why() -> None:
     )
     rows = text.splitlines()[2:5]
     assert "—, run ended before the event" in rows[0]
-    assert "—, θ never reached the threshold" in rows[1]
+    assert "—, not detected before the abnormality ended" in rows[1]
     assert "0.30" in rows[2]
     assert " - " not in text
 
@@ -42,7 +42,8 @@ def test_columns_have_units_and_a_key() -> None:
     header = text.splitlines()[0]
     for column in ("detection delay (s)", "mean θ while normal", "evidence ratio"):
         assert column in header
-    assert "θ ≥ 0.4" in text
+    assert "threshold: the operating threshold on θ" in text
+    assert "0.400" in text.splitlines()[2]  # the threshold used, per pair
     summary = {
         "scenario": "s",
         "seed": 1,
