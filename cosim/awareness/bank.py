@@ -53,6 +53,29 @@ ABNORMALITY_PAYLOAD_BYTES = 8
 Evaluation = tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]
 
 
+ZERO_OBSERVATION = "zero_observation"
+"""The live lost-sample policy: each lost sample is fed to the filter as an all-zero observation."""
+
+
+def step_through_gap(
+    filt: Any, index: int, observation: NDArray[np.float64], zero_fill: bool
+) -> list[Any]:
+    """Advance ``filt`` to sample ``index`` and process ``observation`` there.
+
+    The samples lost since the filter's last step are predicted without observation, or, with
+    ``zero_fill``, processed as all-zero observations (what a receiver that took a lost packet's
+    empty payload at face value would do: the mechanism that gives the paper's steep AUC drop).
+    """
+    if not zero_fill:
+        return list(filt.step_at(index, observation))
+    zeros = np.zeros_like(observation)
+    out: list[Any] = []
+    for k in range(filt.step_index + 1, index):
+        out.extend(filt.step_at(k, zeros))
+    out.extend(filt.step_at(index, observation))
+    return out
+
+
 class ViewSource:
     """Where a recorded θ came from."""
 
@@ -308,7 +331,9 @@ class AwarenessBank:
             if payload.index <= filt.step_index:
                 self.late_frames += 1  # cannot happen with one FIFO queue per sender
                 continue
-            for result in filt.step_at(payload.index, payload.observation[self.columns]):
+            observation = payload.observation[self.columns]
+            zero_fill = self.awareness.lost_samples == ZERO_OBSERVATION
+            for result in step_through_gap(filt, payload.index, observation, zero_fill):
                 self.views.add(i, j, self.env.now, result, ViewSource.REMOTE_FILTER)
 
     def evaluate(self) -> Evaluation:

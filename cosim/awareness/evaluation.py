@@ -46,8 +46,12 @@ class PairSeries:
     """When the observer had the score of each sample (arrival, or the sample time if held)."""
 
     def with_policy(self, policy: str) -> PairSeries:
-        """The series scored under a lost-sample policy (``hold`` is how it is built)."""
-        if policy == "hold":
+        """The series scored under a lost-sample policy (``hold`` is how it is built).
+
+        ``zero_observation`` is applied live by the bank (the filter saw all-zero observations
+        for lost samples, so they have θ); the series is then scored as built.
+        """
+        if policy in ("hold", "zero_observation"):
             return self
         if policy == "zero":
             score = np.where(self.evidence, self.score, 0.0)

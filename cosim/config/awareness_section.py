@@ -91,8 +91,9 @@ class AwarenessSection:
     lost_samples: str = field(
         default="hold",
         metadata=meta(
-            "how a sample whose frame was lost is scored: hold the last θ | drop it | θ = 0",
-            choices=("hold", "drop", "zero"),
+            "how a sample whose frame was lost is scored: hold the last θ | drop it | θ = 0 | "
+            "zero_observation (fed to the filter as an all-zero observation)",
+            choices=("hold", "drop", "zero", "zero_observation"),
         ),
     )
     heldout_seed_offset: int = field(

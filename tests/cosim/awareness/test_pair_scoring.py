@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from sklearn.metrics import roc_auc_score
@@ -134,3 +136,26 @@ def test_lost_sample_policies_on_a_constructed_delivery_pattern() -> None:
     assert side["hold"]["auc"] == pytest.approx(roc_auc_score(samples["abnormal"], held.score))
     assert side["drop"]["auc"] == pytest.approx(1.0)
     assert side["zero"]["acc"] == pytest.approx(6 / 8)
+
+
+def test_zero_observation_feed_processes_each_lost_sample_as_zeros(model_dir: Path) -> None:
+    from agents.mjpf import MJPF
+    from cosim.awareness.bank import step_through_gap
+    from cosim.awareness.models import load_models
+
+    model = load_models(model_dir).models[0]
+    obs = np.array([[3.6, 0.0, 0.0, 130.0], [3.8, 0.0, 0.0, 128.0], [4.1, 0.0, 0.0, 131.0]])
+    fed = MJPF(model, 50, np.random.default_rng(4))
+    by_hand = MJPF(model, 50, np.random.default_rng(4))
+    fed.step(obs[0])
+    by_hand.step(obs[0])
+    got = step_through_gap(fed, 4, obs[2], zero_fill=True)  # samples 1-3 lost, 4 delivered
+    want = [by_hand.step(np.zeros(4)) for _ in range(3)] + [by_hand.step(obs[2])]
+    assert [r.step for r in got] == [1, 2, 3, 4]
+    assert all(r.observed for r in got)  # the zeros were used as observations
+    assert [r.theta for r in got] == [r.theta for r in want]
+    assert got[0].theta > 0.99  # an all-zero observation is far from anything learned
+    held = MJPF(model, 50, np.random.default_rng(4))
+    held.step(obs[0])
+    skipped = step_through_gap(held, 4, obs[2], zero_fill=False)
+    assert [r.observed for r in skipped] == [False, False, False, True]
