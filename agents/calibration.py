@@ -19,8 +19,8 @@ detector that sees nothing:
    different widths) is ≈ 0.8 on normal driving and the paper's threshold (2 × the normal
    mean) is above 1. The constraint fixes θ's scale; within it the likelihood chooses.
 3. **The quantisation-error knee** (Kneedle on the QE of each GNG over :data:`STATE_GRID`) is
-   computed and reported but does not choose: on the carts' data it lies at 10 state nodes,
-   whose held-out likelihood is lower than that of the count chosen in 2.
+   computed and reported but does not choose: on the carts' data it lies at 20 state nodes,
+   whose held-out likelihood is lower than that of the count chosen in 2 (35).
 
 Every value and every criterion on its grid is returned (:class:`CalibrationReport`), so the
 choice can be read and checked.
