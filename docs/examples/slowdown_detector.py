@@ -1,8 +1,14 @@
 """An example detector plug-in: "abnormal" = moving more slowly than in normal driving.
 
-Use it with ``awareness.detector = "slowdown_detector:SlowdownDetector"`` when this directory
-is on ``sys.path`` (e.g. ``PYTHONPATH=docs/examples cosim run ...``). It needs the x and y
-columns first in ``awareness.observe`` (the default). It satisfies
+Use it in a scenario when this directory is on ``sys.path`` (e.g.
+``PYTHONPATH=docs/examples cosim run ...``)::
+
+    [awareness]
+    enabled = true
+    training = "perimeter_monitoring.toml"
+    detector = "slowdown_detector:SlowdownDetector"
+
+It needs the x and y columns first in ``awareness.observe`` (the default). It satisfies
 :class:`agents.detectors.Detector`: ``fit`` on the observed vehicle's training series, ``step``
 per delivered observation, ``step_gap`` per lost one, ``score`` at any time.
 """
