@@ -117,7 +117,8 @@ def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
         "  of the held-out normal run), per observed vehicle;",
         "ACC: share of samples classified right at the threshold; ACC never-fire: the same for",
         "  a detector that never fires (the share of normal samples);",
-        f"detection delay: from the abnormality's onset to the {m}-th consecutive sample at or",
+        "detection delay: from the abnormality's onset to the last of "
+        f"{m} consecutive samples at or",
         "  above the threshold, as the observer got it (not detected if not before it ended);",
         "false alarms/min: alarms raised in normal driving per minute of it;",
         "evidence ratio: share of the observed vehicle's samples the observer computed θ for",
