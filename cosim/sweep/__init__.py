@@ -2,13 +2,15 @@
 
 Entry point: :func:`run_sweep`. The pieces: :mod:`~cosim.sweep.spec` (sweep files),
 :mod:`~cosim.sweep.expand` (configurations, runs, keys), :mod:`~cosim.sweep.executors`,
-:mod:`~cosim.sweep.execute` (resumable execution), :mod:`~cosim.sweep.aggregate` (mean and CI),
+:mod:`~cosim.sweep.execute` (resumable execution), :mod:`~cosim.sweep.directory` (whose a
+`DIR` is, its lock and leftovers), :mod:`~cosim.sweep.aggregate` (mean and CI),
 :mod:`~cosim.sweep.tables` and :mod:`~cosim.sweep.figures`.
 """
 
 from cosim.sweep.aggregate import MissingRunError, mean_ci
 from cosim.sweep.execute import (
     SweepIncompleteError,
+    SweepInterrupted,
     SweepLockedError,
     SweepOutputError,
     SweepResult,
@@ -23,6 +25,7 @@ __all__ = [
     "ExecutorError",
     "MissingRunError",
     "SweepIncompleteError",
+    "SweepInterrupted",
     "SweepLockedError",
     "SweepOutputError",
     "SweepResult",
