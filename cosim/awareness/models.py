@@ -154,12 +154,15 @@ def save_models(
     force: bool = False,
     key: str = "",
     keep_existing: bool = False,
+    owned: bool = False,
 ) -> None:
     """Write a model set to ``out_dir`` atomically (refused if it holds results, unless force).
 
     ``keep_existing`` is for the cache: a set another process published first is kept.
     """
-    with staged_directory(out_dir, force=force, keep_existing=keep_existing) as staging:
+    with staged_directory(
+        out_dir, force=force, keep_existing=keep_existing, owned=owned
+    ) as staging:
         for name, model in zip(models.names, models.models, strict=True):
             model.save(staging / f"{name}.npz")
         if models.heldout is not None:
@@ -315,7 +318,8 @@ def obtain_models(scenario: Scenario) -> ModelSet:
             with activity(f"training the awareness models from {name} (once, then cached)"):
                 models = train_models(training, awareness)
             try:
-                save_models(models, cached, key=key, force=cached.exists())
+                # a cache entry is cosim's alone: a corrupt one is replaced whatever it holds
+                save_models(models, cached, key=key, force=cached.exists(), owned=True)
             except OSError as exc:
                 raise ModelFileError(
                     f"awareness.cache_dir: cannot write the model cache {cached} ({exc.strerror})"
