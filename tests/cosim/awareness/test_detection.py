@@ -34,8 +34,9 @@ def test_default_emergency_stop_is_detected_by_both_vehicles(model_dir: Path) ->
     assert float(seen_leader["acc"]) > float(seen_leader["acc_never_fire"])
     assert float(seen_leader["mean_theta_normal"]) <= 0.2
     assert seen_leader["detected"]
-    # three samples in a row from the onset: at least 0.2 s, and well before the stop ends
-    assert 0.2 - 1e-9 <= float(seen_leader["detection_delay_s"]) < 1.0
+    # three samples in a row from the onset: two sample periods (0.2 s, up to the sampling
+    # instants' jitter), and well before the stop ends
+    assert 0.19 <= float(seen_leader["detection_delay_s"]) < 1.0
     assert float(seen_leader["false_alarms_per_minute"]) < 1.0
     # the paper's rule: twice the mean θ of the held-out normal run (about 0.2 by calibration)
     assert 0.25 < float(seen_leader["threshold"]) < 0.4
