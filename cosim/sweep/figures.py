@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
 from cosim.outputs.plots import save_figure, style
+from cosim.outputs.table_read import find_table
 from cosim.sweep.aggregate import ConfigStats
 from cosim.sweep.expand import PlannedRun, SweepPlan
 from cosim.sweep.intervals import PROPORTIONS, few_seeds_note
@@ -42,7 +43,9 @@ def plot_roc_curves(
                 c
                 for run in runs_of(plan, s.config.label)
                 if (
-                    c := read_roc(runs_dir / run.dir_name / "roc.csv", spec.observer, spec.observed)
+                    c := read_roc(
+                        find_table(runs_dir / run.dir_name, "roc"), spec.observer, spec.observed
+                    )
                 )
             ]
             if not curves:
