@@ -1,16 +1,23 @@
-"""Detection quality per (observer, observed) pair: θ on the observed vehicle's sample grid.
+"""Score series per (observer, observed) pair from a run's records; metrics come from agents.
+
+This module only maps records onto series; every detection figure is computed by
+:func:`agents.evaluation.detection_metrics` (the one home of the metrics).
 
 The score of observer *i* for sample *k* of vehicle *j* is the θ its view of *j* had for step
 *k* — computed by its filter from the delivered frame, or adopted from an abnormality frame. For
 a step it never got evidence for (the frame was lost) the observer still holds its previous
 value, so losses cost detection quality as they would in a vehicle; before its first evidence the
-score is 0. Labels are *j*'s ground truth at its sample *k*. Detection delay is the time from
-*j*'s abnormality onset to the first moment (on or after it) *i* holds θ ≥ the threshold.
+score is 0. Labels are *j*'s ground truth at its sample *k*. The detection time of a sample is
+when the observer had its θ (the frame's arrival; the sample's own time when it was held).
+
+Lost-sample policies (how a sample without evidence is scored, :data:`LOST_SAMPLE_POLICIES`):
+``hold`` keeps the last θ (the default, above), ``drop`` leaves the sample out of scoring and
+``zero`` scores it θ = 0. All three come from the same records, so ``summary.json`` reports
+them side by side for every pair.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -18,7 +25,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.evaluation import RocCurve, accuracy, auc, roc_curve
+from agents.evaluation import RocCurve, detection_metrics, evaluation_window, roc_curve
+
+LOST_SAMPLE_POLICIES = ("hold", "drop", "zero")
+"""Scoring-only policies for samples the observer never got evidence for."""
 
 
 @dataclass(frozen=True)
@@ -32,6 +42,53 @@ class PairSeries:
     label: NDArray[np.bool_]
     evidence: NDArray[np.bool_]
     """True where the observer had evidence for that very sample."""
+    known_s: NDArray[np.float64]
+    """When the observer had the score of each sample (arrival, or the sample time if held)."""
+
+    def with_policy(self, policy: str) -> PairSeries:
+        """The series scored under a lost-sample policy (``hold`` is how it is built).
+
+        ``zero_observation`` is applied live by the bank (the filter saw all-zero observations
+        for lost samples, so they have θ); the series is then scored as built.
+        """
+        if policy in ("hold", "zero_observation"):
+            return self
+        if policy == "zero":
+            score = np.where(self.evidence, self.score, 0.0)
+            return PairSeries(
+                self.observer,
+                self.observed,
+                self.time_s,
+                score,
+                self.label,
+                self.evidence,
+                self.known_s,
+            )
+        if policy == "drop":
+            keep = self.evidence
+            return PairSeries(
+                self.observer,
+                self.observed,
+                self.time_s[keep],
+                self.score[keep],
+                self.label[keep],
+                self.evidence[keep],
+                self.known_s[keep],
+            )
+        raise ValueError(f"expected a lost-sample policy in {LOST_SAMPLE_POLICIES}, got {policy!r}")
+
+    def window(self, n_samples: int) -> PairSeries:
+        """The ``n_samples`` centred on the abnormal interval (0: all), see evaluation_window."""
+        part = evaluation_window(self.label, n_samples)
+        return PairSeries(
+            self.observer,
+            self.observed,
+            self.time_s[part],
+            self.score[part],
+            self.label[part],
+            self.evidence[part],
+            self.known_s[part],
+        )
 
 
 def pair_series(
@@ -49,12 +106,15 @@ def pair_series(
     rows &= np.isfinite(views["theta"])
     steps = views["step"][rows]
     theta = views["theta"][rows]
+    seen_s = views["time_s"][rows]
     score_at = np.full(k_grid.size, np.nan)
+    known_s = np.asarray(time_s, dtype=np.float64).copy()
     inside = (steps >= 0) & (steps < k_grid.size)
     score_at[steps[inside]] = theta[inside]
+    known_s[steps[inside]] = np.maximum(seen_s[inside], time_s[steps[inside]])
     evidence = np.isfinite(score_at)
     held = hold_last(score_at, initial=0.0)
-    return PairSeries(observer, observed, time_s, held, label.astype(bool), evidence)
+    return PairSeries(observer, observed, time_s, held, label.astype(bool), evidence, known_s)
 
 
 def hold_last(values: NDArray[np.float64], initial: float) -> NDArray[np.float64]:
@@ -66,73 +126,91 @@ def hold_last(values: NDArray[np.float64], initial: float) -> NDArray[np.float64
     return out.astype(np.float64)
 
 
-def detection_delay_s(
-    views: Mapping[str, NDArray[Any]],
-    observer: int,
-    observed: int,
-    onset_s: float,
-    threshold: float,
-) -> float | None:
-    """Seconds from ``onset_s`` to the observer's first θ ≥ ``threshold`` (None: never)."""
-    rows = (views["observer"] == observer) & (views["observed"] == observed)
-    rows &= (views["time_s"] >= onset_s) & (views["theta"] >= threshold)
-    if not rows.any():
-        return None
-    return float(views["time_s"][rows].min() - onset_s)
-
-
 def evaluate_pairs(
     views: Mapping[str, NDArray[Any]],
     samples: Mapping[str, NDArray[Any]],
     names: Sequence[str],
-    threshold: float,
+    thresholds: Sequence[float],
+    *,
+    consecutive: int = 1,
+    window: int = 0,
+    policy: str = "hold",
 ) -> tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]:
     """Detection metrics for every (observer, observed) pair.
+
+    Parameters
+    ----------
+    views, samples : column tables of the run (θ log, sample trace)
+    names : vehicle names
+    thresholds : one operating threshold per observed vehicle
+    consecutive : samples at or above the threshold that make a detection (m)
+    window : samples scored around the abnormal interval (0: the whole run)
+    policy : the lost-sample policy of the main figures; every policy of
+        :data:`LOST_SAMPLE_POLICIES` is also reported under ``lost_sample_policies``
 
     Returns
     -------
     list of dict
-        One entry per pair for ``summary.json``: ``auc``, ``acc`` at ``threshold``, detection
-        delay, evidence ratio, and the observed vehicle's abnormal interval.
+        One entry per pair for ``summary.json``: the figures of
+        :func:`agents.evaluation.detection_metrics`, the threshold used, evidence ratio, and
+        the observed vehicle's abnormal interval.
     dict
-        The series and ROC curve per pair (None where labels are all one class).
+        The (windowed) series and ROC curve per pair (None where labels are all one class).
     """
     metrics: list[dict[str, Any]] = []
     curves: dict[tuple[int, int], tuple[PairSeries, RocCurve | None]] = {}
     n = len(names)
     for i in range(n):
         for j in range(n):
-            series = pair_series(views, samples, i, j)
+            held = pair_series(views, samples, i, j).window(window)
+            series = held.with_policy(policy)
             both = 0 < int(series.label.sum()) < series.label.size
             curve = roc_curve(series.score, series.label) if both else None
-            onset = float(series.time_s[series.label].min()) if series.label.any() else math.nan
-            end = float(series.time_s[series.label].max()) if series.label.any() else math.nan
-            delay = (
-                detection_delay_s(views, i, j, onset, threshold) if math.isfinite(onset) else None
-            )
-            metrics.append(
-                {
-                    "observer": names[i],
-                    "observed": names[j],
-                    "samples": int(series.score.size),
-                    "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
-                    "abnormal_samples": int(series.label.sum()),
-                    "abnormal_from_s": onset if math.isfinite(onset) else None,
-                    "abnormal_to_s": end if math.isfinite(end) else None,
-                    "auc": auc(series.score, series.label) if both else None,
-                    "acc": accuracy(series.score, series.label, threshold)
-                    if series.score.size
-                    else None,
-                    "threshold": threshold,
-                    "detection_delay_s": delay,
-                    "mean_theta_normal": mean_or_none(series.score[~series.label]),
-                    "mean_theta_abnormal": mean_or_none(series.score[series.label]),
+            entry: dict[str, Any] = {
+                "observer": names[i],
+                "observed": names[j],
+                "samples": int(series.score.size),
+                "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
+                "abnormal_samples": int(series.label.sum()),
+                "abnormal_from_s": float(series.time_s[series.label].min())
+                if series.label.any()
+                else None,
+                "abnormal_to_s": float(series.time_s[series.label].max())
+                if series.label.any()
+                else None,
+                "threshold": float(thresholds[j]),
+                "detection_samples": consecutive,
+                "lost_sample_policy": policy,
+            }
+            if series.score.size:
+                entry.update(
+                    detection_metrics(
+                        series.time_s,
+                        series.score,
+                        series.label,
+                        float(thresholds[j]),
+                        consecutive,
+                        series.known_s,
+                    )
+                )
+                entry["lost_sample_policies"] = {
+                    name: policy_figures(held.with_policy(name), float(thresholds[j]), consecutive)
+                    for name in LOST_SAMPLE_POLICIES
                 }
-            )
+            metrics.append(entry)
             curves[(i, j)] = (series, curve)
     return metrics, curves
 
 
-def mean_or_none(values: NDArray[np.float64]) -> float | None:
-    """Mean of a non-empty array, else None."""
-    return float(np.mean(values)) if values.size else None
+POLICY_FIGURES = ("auc", "acc", "balanced_accuracy", "tpr_at_fpr_0.05", "detection_delay_s")
+"""The figures reported per lost-sample policy."""
+
+
+def policy_figures(series: PairSeries, threshold: float, consecutive: int) -> dict[str, Any]:
+    """The main detection figures of a series scored under one policy (None when empty)."""
+    if series.score.size == 0:
+        return dict.fromkeys(POLICY_FIGURES)
+    figures = detection_metrics(
+        series.time_s, series.score, series.label, threshold, consecutive, series.known_s
+    )
+    return {key: figures[key] for key in POLICY_FIGURES}

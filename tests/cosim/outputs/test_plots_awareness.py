@@ -23,7 +23,9 @@ def curves(n_vehicles: int, seed: int = 2) -> dict[tuple[int, int], Any]:
         label = (time_s > 10) & (time_s < 15)
         score = np.clip(rng.normal(0.3, 0.1, time_s.size) + 0.3 * label, 0, 1)
         for i in range(n_vehicles):
-            series = PairSeries(i, j, time_s, score, label, np.ones(time_s.size, dtype=bool))
+            series = PairSeries(
+                i, j, time_s, score, label, np.ones(time_s.size, dtype=bool), time_s
+            )
             out[(i, j)] = (series, roc_curve(score, label))
     return out
 
@@ -35,13 +37,13 @@ def close_figures() -> Any:
 
 
 def test_theta_figure_has_one_legend_for_every_panel_with_interval_and_held_theta() -> None:
-    fig = theta_figure(curves(2), ["leader", "follower"], 0.4)
+    fig = theta_figure(curves(2), ["leader", "follower"], [0.4, 0.4])
     assert len(fig.axes) == 4
     assert all(ax.get_legend() is None for ax in fig.axes)
     (legend,) = fig.legends
     labels = [t.get_text() for t in legend.get_texts()]
     assert any("held" in label and "lost" in label for label in labels)
-    assert "detection threshold 0.4" in labels
+    assert "detection threshold (in each title)" in labels
     patches = [h for h in legend.legend_handles if isinstance(h, Patch)]
     assert len(patches) == 1
     assert "abnormal" in labels[legend.legend_handles.index(patches[0])]
@@ -73,6 +75,6 @@ def test_many_pairs_are_capped_and_the_title_says_so() -> None:
     lines = [line for line in fig.axes[0].lines if line.get_label() != "chance"]
     assert len(lines) == MAX_PAIRS
     assert f"first {MAX_PAIRS} of {n * n} pairs" in fig.axes[0].get_title()
-    theta = theta_figure(curves(n), [f"v{i}" for i in range(n)], 0.4)
+    theta = theta_figure(curves(n), [f"v{i}" for i in range(n)], [0.4] * n)
     assert len(theta.axes) == MAX_PAIRS
     assert f"first {MAX_PAIRS} of {n * n} pairs" in theta.texts[0].get_text()
