@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Generator
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,9 +35,12 @@ import simpy
 from numpy.typing import NDArray
 
 from agents.evaluation import RocCurve
-from agents.mjpf import MJPF, MJPFConfig, StepResult
+from agents.mjpf import MJPF as MJPFFilter
+from agents.mjpf import StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
+from cosim.awareness.plugins import MJPF, DetectorResult, PluginFilter
+from cosim.awareness.threshold import mjpf_config, operating_thresholds, plugin_training
 from cosim.engine.hooks import Engine, FrameRequest
 from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
@@ -48,6 +51,29 @@ ABNORMALITY_PAYLOAD_BYTES = 8
 
 
 Evaluation = tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]
+
+
+ZERO_OBSERVATION = "zero_observation"
+"""The live lost-sample policy: each lost sample is fed to the filter as an all-zero observation."""
+
+
+def step_through_gap(
+    filt: Any, index: int, observation: NDArray[np.float64], zero_fill: bool
+) -> list[Any]:
+    """Advance ``filt`` to sample ``index`` and process ``observation`` there.
+
+    The samples lost since the filter's last step are predicted without observation, or, with
+    ``zero_fill``, processed as all-zero observations (what a receiver that took a lost packet's
+    empty payload at face value would do: the mechanism that gives the paper's steep AUC drop).
+    """
+    if not zero_fill:
+        return list(filt.step_at(index, observation))
+    zeros = np.zeros_like(observation)
+    out: list[Any] = []
+    for k in range(filt.step_index + 1, index):
+        out.extend(filt.step_at(k, zeros))
+    out.extend(filt.step_at(index, observation))
+    return out
 
 
 class ViewSource:
@@ -126,7 +152,12 @@ class ViewLog:
         self.rows: list[tuple[int, int, int, float, float, float, int, int]] = []
 
     def add(
-        self, observer: int, observed: int, time_s: float, result: StepResult, source: int
+        self,
+        observer: int,
+        observed: int,
+        time_s: float,
+        result: StepResult | DetectorResult,
+        source: int,
     ) -> None:
         """Record one filter step's outcome."""
         self.rows.append(
@@ -196,10 +227,14 @@ class AwarenessBank:
     ----------
     models : ModelSet
         One model per vehicle of the simulation, in the same order.
+    thresholds : sequence of float, optional
+        Operating threshold on θ per observed vehicle (default: ``awareness.threshold`` when it
+        is a number; see :func:`cosim.awareness.threshold.operating_thresholds`).
     """
 
-    def __init__(self, models: ModelSet) -> None:
+    def __init__(self, models: ModelSet, thresholds: Sequence[float] | None = None) -> None:
         self.models = models
+        self.thresholds = None if thresholds is None else tuple(float(t) for t in thresholds)
 
     def attach(self, sim: Engine) -> None:
         """Build the filters of ``sim`` and start their processes."""
@@ -209,18 +244,10 @@ class AwarenessBank:
         self.awareness = sim.scenario.awareness
         self.n = len(sim.names)
         self.columns = models.column_indices()
-        config = MJPFConfig(obs_noise_scale=self.awareness.obs_noise_scale)
-        self.filters = [
-            [
-                MJPF(
-                    models.models[j],
-                    self.awareness.n_particles,
-                    sim.streams.generator(Purpose.FILTER, sim.names[j]),
-                    config,
-                )
-                for j in range(self.n)
-            ]
-            for _ in range(self.n)
+        if self.thresholds is None:
+            self.thresholds = tuple(operating_thresholds(models, self.awareness))
+        self.filters: list[list[Any]] = [
+            [self._make_filter(sim, j) for j in range(self.n)] for _ in range(self.n)
         ]
         self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
         self.views = ViewLog()
@@ -235,6 +262,16 @@ class AwarenessBank:
             for j in range(self.n):
                 process = self._own_filter(i) if i == j else self._remote_filter(i, j)
                 self.env.process(process)
+
+    def _make_filter(self, sim: Engine, j: int) -> Any:
+        """Observer-side filter of vehicle ``j``: the MJPF, or the plug-in detector."""
+        model = self.models.models[j]
+        rng = sim.streams.generator(Purpose.FILTER, sim.names[j])
+        if self.awareness.detector == MJPF:
+            config = mjpf_config(self.awareness, model)
+            return MJPFFilter(model, self.awareness.n_particles, rng, config)
+        training = plugin_training(self.models, self.awareness)[j]
+        return PluginFilter(self.awareness.detector, training, model.dt_s, rng)
 
     def on_sample(self, sample: Sample) -> None:
         """Queue ``sample`` for its vehicle's own filter (which then decides the frame)."""
@@ -260,7 +297,7 @@ class AwarenessBank:
                 self.views.add(i, i, self.env.now, result, ViewSource.OWN_FILTER)
             self._share(i, sample, results[-1])
 
-    def _share(self, i: int, sample: Sample, own: StepResult) -> None:
+    def _share(self, i: int, sample: Sample, own: StepResult | DetectorResult) -> None:
         position = (float(sample.observation[0]), float(sample.observation[1]))
         if self._send_observations(i, sample.index, position):
             self.sent_kinds["observations"] += 1
@@ -294,7 +331,9 @@ class AwarenessBank:
             if payload.index <= filt.step_index:
                 self.late_frames += 1  # cannot happen with one FIFO queue per sender
                 continue
-            for result in filt.step_at(payload.index, payload.observation[self.columns]):
+            observation = payload.observation[self.columns]
+            zero_fill = self.awareness.lost_samples == ZERO_OBSERVATION
+            for result in step_through_gap(filt, payload.index, observation, zero_fill):
                 self.views.add(i, j, self.env.now, result, ViewSource.REMOTE_FILTER)
 
     def evaluate(self) -> Evaluation:
@@ -304,6 +343,9 @@ class AwarenessBank:
                 self.views.columns(),
                 self.sim.samples.columns(),
                 self.sim.names,
-                self.awareness.threshold,
+                self.thresholds or (),
+                consecutive=self.awareness.detection_samples,
+                window=self.awareness.evaluation_samples,
+                policy=self.awareness.lost_samples,
             )
         return self._evaluation

@@ -39,10 +39,12 @@ def shade_abnormal(ax: plt.Axes, series: PairSeries) -> None:
         ax.axvspan(series.time_s[start], series.time_s[stop - 1], color="tab:red", alpha=0.15)
 
 
-def plot_theta(curves: Curves, names: Sequence[str], threshold: float, out_dir: Path) -> Path:
+def plot_theta(
+    curves: Curves, names: Sequence[str], thresholds: Sequence[float], out_dir: Path
+) -> Path:
     """Write ``abnormality.png`` (see :func:`theta_figure`); return its path."""
     path = out_dir / "abnormality.png"
-    save_figure(theta_figure(curves, names, threshold), path)
+    save_figure(theta_figure(curves, names, thresholds), path)
     return path
 
 
@@ -53,8 +55,11 @@ def plot_roc(curves: Curves, names: Sequence[str], out_dir: Path) -> Path:
     return path
 
 
-def theta_figure(curves: Curves, names: Sequence[str], threshold: float) -> Figure:
-    """``abnormality.png``: one panel per (observer, observed) pair, one legend for all."""
+def theta_figure(curves: Curves, names: Sequence[str], thresholds: Sequence[float]) -> Figure:
+    """``abnormality.png``: one panel per (observer, observed) pair, one legend for all.
+
+    ``thresholds`` holds the operating threshold of each observed vehicle (by index).
+    """
     every = pair_order(list(curves))
     pairs = every[:MAX_PAIRS]
     fig, axes = plt.subplots(len(pairs), 1, figsize=(11, 2.2 * len(pairs) + 0.6), squeeze=False)
@@ -65,9 +70,9 @@ def theta_figure(curves: Curves, names: Sequence[str], threshold: float) -> Figu
         ax.plot(series.time_s, series.score, lw=0.8, color="tab:blue")
         got = series.evidence
         ax.plot(series.time_s[got], series.score[got], ".", ms=1.5, color="tab:blue")
-        ax.axhline(threshold, color="black", ls=":", lw=1.0)
+        ax.axhline(thresholds[j], color="black", ls=":", lw=1.0)
         who = "own filter" if i == j else f"seen by {names[i]}"
-        ax.set_title(f"{names[j]} ({who})", fontsize=9)
+        ax.set_title(f"{names[j]} ({who}; threshold {thresholds[j]:.3g})", fontsize=9)
         ax.set_ylim(0, 1.02)
         ax.set_ylabel("Hellinger θ")
         ax.grid(True, alpha=0.3)
@@ -81,7 +86,7 @@ def theta_figure(curves: Curves, names: Sequence[str], threshold: float) -> Figu
             label="θ (Hellinger distance); held at its last value while frames are lost",
         ),
         Line2D([], [], ls="", marker=".", color="tab:blue", label="θ computed from new evidence"),
-        Line2D([], [], color="black", ls=":", lw=1.0, label=f"detection threshold {threshold:g}"),
+        Line2D([], [], color="black", ls=":", lw=1.0, label="detection threshold (in each title)"),
         Patch(color="tab:red", alpha=0.15, label="observed vehicle abnormal (ground truth)"),
     ]
     title = "Abnormality θ per (observer, observed) pair"

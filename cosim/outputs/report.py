@@ -69,12 +69,12 @@ def number(value: float | None, digits: int = 4) -> str:
 
 def detection_delay(pair: Mapping[str, Any]) -> str:
     """The detection delay (s), or why there is none."""
-    delay = pair.get("detection_delay_s")
-    if delay is not None:
-        return f"{delay:.2f}"
     if pair.get("abnormal_from_s") is None:
         return f"{NONE}, run ended before the event"
-    return f"{NONE}, θ never reached the threshold"
+    delay = pair.get("detection_delay_s")
+    if pair.get("detected", delay is not None) and delay is not None:
+        return f"{delay:.2f}"
+    return f"{NONE}, not detected before the abnormality ended"
 
 
 def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
@@ -83,29 +83,44 @@ def format_detection(detection: Sequence[Mapping[str, Any]]) -> str:
         [
             str(d["observer"]),
             str(d["observed"]),
-            number(d["auc"]),
-            number(d["acc"]),
+            number(d.get("auc")),
+            number(d.get("tpr_at_fpr_0.05"), 3),
+            number(d.get("threshold"), 3),
+            number(d.get("acc")),
+            number(d.get("acc_never_fire")),
             detection_delay(d),
-            number(d["mean_theta_normal"], 3),
-            number(d["evidence_ratio"], 4),
+            number(d.get("false_alarms_per_minute"), 2),
+            number(d.get("mean_theta_normal"), 3),
+            number(d.get("evidence_ratio"), 4),
         ]
         for d in detection
     ]
+    m = detection[0].get("detection_samples", 1) if detection else 1
     header = [
         "observer",
         "observed",
         "AUC",
+        "TPR at FPR≤0.05",
+        "threshold",
         "ACC",
+        "ACC never-fire",
         "detection delay (s)",
+        "false alarms/min",
         "mean θ while normal",
         "evidence ratio",
     ]
-    threshold = next((d["threshold"] for d in detection if "threshold" in d), None)
-    at = f" θ ≥ {threshold:g}" if threshold is not None else " the threshold"
     key = [
         "AUC: area under the ROC curve of θ against the observed vehicle's ground truth;",
-        f"ACC: share of samples classified right by{at};",
-        f"detection delay: from the abnormality's onset to the observer's first{at};",
+        "TPR at FPR≤0.05: share of abnormal samples flagged by a threshold flagging at most 5 %",
+        "  of normal ones;",
+        'threshold: the operating threshold on θ (awareness.threshold; "paper" = 2 × mean θ',
+        "  of the held-out normal run), per observed vehicle;",
+        "ACC: share of samples classified right at the threshold; ACC never-fire: the same for",
+        "  a detector that never fires (the share of normal samples);",
+        "detection delay: from the abnormality's onset to the last of "
+        f"{m} consecutive samples at or",
+        "  above the threshold, as the observer got it (not detected if not before it ended);",
+        "false alarms/min: alarms raised in normal driving per minute of it;",
         "evidence ratio: share of the observed vehicle's samples the observer computed θ for",
         "  (own sample, or its frame arrived); for the others it held its last θ.",
     ]
