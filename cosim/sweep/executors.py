@@ -238,8 +238,10 @@ class DaskExecutor:
             ) from None
         verbose = logging.getLogger("cosim").getEffectiveLevel() <= logging.INFO
         if not verbose:  # set here: importing distributed resets its loggers to INFO
-            # its warnings are about its own housekeeping (e.g. a slow worker killed on close)
-            logging.getLogger("distributed").setLevel(logging.ERROR)
+            # its warnings and errors are about its own housekeeping (a slow worker killed on
+            # close, keys "forgotten" while an interrupted sweep cancels its futures); a run that
+            # fails reaches cosim through its future and is reported there
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
         try:
             if self.address == "local":
                 self._cluster = LocalCluster(
