@@ -17,6 +17,12 @@ What frames carry (``awareness.share``):
   mode every ``adaptive_probe_every``-th frame still carries observations, so neighbours keep
   learning positions and the sender can switch back.
 
+A caller may take the decision per frame instead (``share_rule``, e.g. a learning agent in
+:mod:`cosim.gym`): it may also skip the frame or set its data rate and transmit power. With
+``members``, only the first ``members`` vehicles run filters and are filtered; the samples of the
+others are sent as plain observation frames and their frames are not filtered (background
+traffic that loads the channel).
+
 The filters of vehicle *j* in every vehicle draw from the same random stream (spawn key
 ``(FILTER, j)``): with identical inputs they give identical outputs, so differences between
 vehicles' views of *j* come from the radio alone (common random numbers).
@@ -27,8 +33,9 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Generator
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import simpy
@@ -49,6 +56,32 @@ ABNORMALITY_PAYLOAD_BYTES = 8
 
 
 Evaluation = tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]
+
+
+ShareKind = Literal["observations", "abnormality", "skip"]
+
+
+@dataclass(frozen=True, slots=True)
+class ShareDecision:
+    """What vehicle *i* sends after its own filter stepped on a sample.
+
+    Attributes
+    ----------
+    kind : {"observations", "abnormality", "skip"}
+        The sample itself, only the sender's θ and word, or no frame at all.
+    rate_mbps : float, optional
+        Data rate of the frame (Mbps); ``None``: the scenario's.
+    tx_power_dbm : float, optional
+        Transmit power of the frame (dBm); ``None``: the scenario's.
+    """
+
+    kind: ShareKind
+    rate_mbps: float | None = None
+    tx_power_dbm: float | None = None
+
+
+ShareRule = Callable[[int, Sample, StepResult], ShareDecision | None]
+"""``(vehicle, sample, own filter's result) → decision``; ``None``: ``awareness.share`` decides."""
 
 
 class ViewSource:
@@ -196,11 +229,24 @@ class AwarenessBank:
     Parameters
     ----------
     models : ModelSet
-        One model per vehicle of the simulation, in the same order.
+        One model per member vehicle, in the simulation's order.
+    members : int, optional
+        The first ``members`` vehicles take part (default: all); see the module docstring.
+    share_rule : ShareRule, optional
+        Decides each member's frame after its own filter step; where it returns ``None`` (or
+        without a rule) ``awareness.share`` decides.
     """
 
-    def __init__(self, models: ModelSet) -> None:
+    def __init__(
+        self,
+        models: ModelSet,
+        *,
+        members: int | None = None,
+        share_rule: ShareRule | None = None,
+    ) -> None:
         self.models = models
+        self.members = members
+        self.share_rule = share_rule
 
     def attach(self, sim: Simulation) -> None:
         """Build the filters of ``sim`` and start their processes."""
@@ -208,7 +254,7 @@ class AwarenessBank:
         self.sim = sim
         self.env = sim.env
         self.awareness = sim.scenario.awareness
-        self.n = len(sim.names)
+        self.n = len(sim.names) if self.members is None else self.members
         self.columns = models.column_indices()
         config = MJPFConfig(obs_noise_scale=self.awareness.obs_noise_scale)
         self.filters = [
@@ -229,6 +275,8 @@ class AwarenessBank:
         self.late_frames = 0
         self._evaluation: Evaluation | None = None
         self.sent_kinds = {"observations": 0, "abnormality": 0}
+        if self.share_rule is not None:
+            self.sent_kinds["skip"] = 0
         traffic = sim.scenario.traffic
         self.abnormality_bytes = traffic.header_bytes + ABNORMALITY_PAYLOAD_BYTES
         sim.subscribe_deliveries(self._on_frame)
@@ -239,11 +287,16 @@ class AwarenessBank:
 
     def on_sample(self, sample: Sample) -> None:
         """Queue ``sample`` for its vehicle's own filter (which then decides the frame)."""
+        if sample.vehicle >= self.n:
+            self.sim.transmit(sample.vehicle, FrameRequest(sample, self.sim.frame_bytes))
+            return
         self.inboxes[sample.vehicle][sample.vehicle].put(sample)
 
     def _on_frame(self, frame: Frame, receiver: int, rx_time_s: float) -> None:
         payload = frame.payload
         sender = frame.sender
+        if sender >= self.n or receiver >= self.n:
+            return
         if isinstance(payload, Sample):
             position = (float(payload.observation[0]), float(payload.observation[1]))
             self.links[receiver].hear(sender, payload.index, position)
@@ -262,14 +315,28 @@ class AwarenessBank:
             self._share(i, sample, results[-1])
 
     def _share(self, i: int, sample: Sample, own: StepResult) -> None:
-        position = (float(sample.observation[0]), float(sample.observation[1]))
-        if self._send_observations(i, sample.index, position):
-            self.sent_kinds["observations"] += 1
-            self.sim.transmit(i, FrameRequest(sample, self.sim.scenario.traffic.frame_bytes))
+        decision = self.share_rule(i, sample, own) if self.share_rule is not None else None
+        if decision is None:
+            position = (float(sample.observation[0]), float(sample.observation[1]))
+            good = self._send_observations(i, sample.index, position)
+            decision = ShareDecision("observations" if good else "abnormality")
+        self.sent_kinds[decision.kind] += 1
+        if decision.kind == "skip":
             return
-        self.sent_kinds["abnormality"] += 1
-        shared = SharedAbnormality(i, sample.index, sample.time_s, own.theta, own.word)
-        self.sim.transmit(i, FrameRequest(shared, self.abnormality_bytes))
+        payload: object = sample
+        size_bytes = self.sim.scenario.traffic.frame_bytes
+        if decision.kind == "abnormality":
+            payload = SharedAbnormality(i, sample.index, sample.time_s, own.theta, own.word)
+            size_bytes = self.abnormality_bytes
+        self.sim.transmit(
+            i,
+            FrameRequest(
+                payload,
+                size_bytes,
+                rate_mbps=decision.rate_mbps,
+                tx_power_dbm=decision.tx_power_dbm,
+            ),
+        )
 
     def _send_observations(self, i: int, index: int, position_m: tuple[float, float]) -> bool:
         share = self.awareness.share
@@ -304,7 +371,7 @@ class AwarenessBank:
             self._evaluation = evaluate_pairs(
                 self.views.columns(),
                 self.sim.samples.columns(),
-                self.sim.names,
+                self.sim.names[: self.n],
                 self.awareness.threshold,
             )
         return self._evaluation

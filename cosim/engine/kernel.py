@@ -138,11 +138,13 @@ class Simulation:
         if self._population is not None:
             self.active = np.array(self._population.active(), dtype=np.bool_)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
+        self.sampling_phase_s: tuple[float, ...] = tuple(
+            float(self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s))
+            for i in range(n)
+        )
+        """Vehicle i samples at ``sampling_phase_s[i] + k · period_s`` (s)."""
         for i in range(n):
-            phase_s = float(
-                self.streams.generator(Purpose.SAMPLING_PHASE, i).uniform(0, self.period_s)
-            )
-            self.env.process(self._sampling(i, phase_s))
+            self.env.process(self._sampling(i, self.sampling_phase_s[i]))
         self.content_policy: ContentPolicy = (
             content_policy if content_policy is not None else ObservationFrames()
         )
