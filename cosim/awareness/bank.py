@@ -275,8 +275,6 @@ class AwarenessBank:
         self.late_frames = 0
         self._evaluation: Evaluation | None = None
         self.sent_kinds = {"observations": 0, "abnormality": 0}
-        if self.share_rule is not None:
-            self.sent_kinds["skip"] = 0
         traffic = sim.scenario.traffic
         self.abnormality_bytes = traffic.header_bytes + ABNORMALITY_PAYLOAD_BYTES
         sim.subscribe_deliveries(self._on_frame)
@@ -320,7 +318,7 @@ class AwarenessBank:
             position = (float(sample.observation[0]), float(sample.observation[1]))
             good = self._send_observations(i, sample.index, position)
             decision = ShareDecision("observations" if good else "abnormality")
-        self.sent_kinds[decision.kind] += 1
+        self.sent_kinds[decision.kind] = self.sent_kinds.get(decision.kind, 0) + 1
         if decision.kind == "skip":
             return
         payload: object = sample

@@ -277,7 +277,8 @@ class AwarenessBudgetEnv(gymnasium.Env[NDArray[np.float32], Any]):
         return self._observation(), reward, False, episode.done, info
 
     def _observation(self) -> NDArray[np.float32]:
-        assert self.episode is not None
+        if self.episode is None:
+            raise RuntimeError("call reset() first")
         obs = self.episode.observation(self.ego).astype(np.float32)
         return np.clip(obs, self.observation_space.low, self.observation_space.high)
 

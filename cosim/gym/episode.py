@@ -214,12 +214,8 @@ class Episode:
         for o in observers:
             theta_err += abs(self.theta[o, agent] - own_theta)
             known = self.bank.links[o].position_m[agent]
-            err = (
-                math.dist(known, (state.x_m, state.y_m))
-                if known is not None
-                else self.distance_cap_m
-            )
-            pos_err += min(err, self.distance_cap_m)
+            err = math.dist(known, (state.x_m, state.y_m)) if known is not None else math.inf
+            pos_err += min(err, w.position_cap_m)
         if observers:
             theta_err /= len(observers)
             pos_err /= len(observers)
@@ -227,9 +223,8 @@ class Episode:
         self._airtime_mark_s[agent] = self.meter.airtime_s[agent]
         cbr = self.meter.cbr(agent, self.now_s)
         excess = max(0.0, cbr - w.cbr_target)
-        reward = -(
-            w.theta * theta_err + w.position_m * pos_err + w.airtime_ms * airtime_ms + w.cbr * excess
-        )
+        price_per_ms = w.airtime_ms + w.cbr * excess
+        reward = -(w.theta * theta_err + w.position_m * pos_err + price_per_ms * airtime_ms)
         terms = {
             "theta_error": float(theta_err),
             "position_error_m": float(pos_err),

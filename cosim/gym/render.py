@@ -8,6 +8,7 @@ solid green if delivered, dashed red if lost. Drawn on an Agg canvas (no display
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
@@ -26,6 +27,7 @@ def draw(
     """Render ``episode`` now as an RGB array of shape (height, width, 3)."""
     dpi = 80
     fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     world = episode.sim.world
     inner = world.inner if isinstance(world, WithParked) else world
@@ -70,6 +72,6 @@ def draw(
     ax.set_ylabel("y (m)")
     ax.set_title(f"t = {episode.now_s:.1f} s")
     fig.subplots_adjust(bottom=0.2)
-    fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
     return np.ascontiguousarray(rgba[..., :3])

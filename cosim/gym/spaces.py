@@ -59,16 +59,22 @@ class GymConfigError(ValueError):
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the reward ``−(w_θ·e_θ + w_pos·e_pos + w_air·airtime + w_cbr·excess)``.
+    """Weights of ``r = −(w_θ·e_θ + w_pos·e_pos + (w_air + w_cbr·excess)·airtime)``.
 
     Per step, for the deciding vehicle *e* and its observers *o* (the other members):
 
     - ``e_θ`` = mean over *o* of ``|θ_o(e) − θ_e(e)|``: how far the observers' view of *e*'s
       abnormality is from *e*'s own (θ ∈ [0, 1]);
     - ``e_pos`` = mean over *o* of the distance from *e*'s last position known to *o* to *e*'s
-      true position (m, capped at ``distance_cap_m``);
+      true position (m), capped at ``position_cap_m`` (also when *o* never learned it);
     - ``airtime`` = *e*'s time on the air during the step (ms);
-    - ``excess`` = ``max(0, CBR_e − cbr_target)``.
+    - ``excess`` = ``max(0, CBR_e − cbr_target)``, *e*'s channel busy ratio over the last 100 ms.
+
+    The CBR penalty is a surcharge on the vehicle's own airtime, not a constant: one vehicle's
+    frames move the CBR by a fraction of a percent (a 74 B frame at 18 Mbps is 0.08 % of a
+    100 ms window), so a penalty on the CBR itself would be a cost the agent cannot change and
+    would teach it nothing. ETSI's decentralised congestion control (TS 102 687) acts the same
+    way: above CBR limits it restricts each station's own time on the air.
 
     Attributes
     ----------
@@ -78,23 +84,30 @@ class RewardWeights:
         Per metre of position error. 0.1: the 6 m gap of the platoon costs 0.6, the same as a
         θ error beyond the detection threshold — an observer that does not know where the
         vehicle is has lost it as surely as one that misses its abnormality. The error grows by
-        0.17 m per lost beacon at the track's 1.7 m/s.
+        0.17 m per missing beacon at the track's 1.7 m/s, so one skipped beacon costs ≈ 0.017.
     airtime_ms : float
-        Per millisecond on the air. 1: a 74 B frame at 18 Mbps (80 µs) costs 0.08, about the
-        θ error of a view one lost frame old while θ moves; an 800 B frame at 6 Mbps (1.11 ms)
-        costs 1.1 — big frames must buy a lot of awareness.
+        Per millisecond on the air below the CBR target. 0.1: a 74 B frame at 18 Mbps (80 µs)
+        costs 0.008, half of what one missing beacon costs in position error — on a free
+        channel, sending every beacon pays.
     cbr : float
-        Per unit of CBR above the target. 10: 0.1 above the target costs 1, more than any
-        awareness term can gain — a hard-ish constraint, as ETSI DCC treats the CBR limits.
+        Surcharge per millisecond on the air and per unit of CBR above the target. 50: at
+        0.1 above the target a millisecond costs 5.1 instead of 0.1, a 74 B frame 0.41 — more
+        than two seconds of missing beacons cost: on a congested channel, beacons must buy
+        awareness that is otherwise lost.
     cbr_target : float
         0.6: the ETSI TS 102 687 reactive DCC's restrictive state starts near 0.6 (CBR ≥ 0.62).
+    position_cap_m : float
+        10 m: beyond about twice the platoon gap an observer has lost the vehicle whatever the
+        error; without a cap an observer that never heard a position (abnormality-only frames
+        carry none) would dominate every other term.
     """
 
     theta: float = 1.0
     position_m: float = 0.1
-    airtime_ms: float = 1.0
-    cbr: float = 10.0
+    airtime_ms: float = 0.1
+    cbr: float = 50.0
     cbr_target: float = 0.6
+    position_cap_m: float = 10.0
 
     def __post_init__(self) -> None:
         problems = []
