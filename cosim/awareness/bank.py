@@ -45,8 +45,7 @@ from agents.evaluation import RocCurve
 from agents.mjpf import MJPF, MJPFConfig, StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
-from cosim.engine.hooks import FrameRequest
-from cosim.engine.kernel import Simulation
+from cosim.engine.hooks import Engine, FrameRequest
 from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
 from cosim.net.frames import Frame
@@ -248,7 +247,7 @@ class AwarenessBank:
         self.members = members
         self.share_rule = share_rule
 
-    def attach(self, sim: Simulation) -> None:
+    def attach(self, sim: Engine) -> None:
         """Build the filters of ``sim`` and start their processes."""
         models = self.models
         self.sim = sim
@@ -262,7 +261,7 @@ class AwarenessBank:
                 MJPF(
                     models.models[j],
                     self.awareness.n_particles,
-                    sim.streams.generator(Purpose.FILTER, j),
+                    sim.streams.generator(Purpose.FILTER, sim.names[j]),
                     config,
                 )
                 for j in range(self.n)
