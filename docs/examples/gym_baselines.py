@@ -25,9 +25,11 @@ def main() -> None:
     parser.add_argument("--scenario", default="loaded")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
     parser.add_argument("--duration", type=float, default=None, help="override duration_s (s)")
+    parser.add_argument("--set", action="append", default=[], help="KEY=VALUE scenario override")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     overrides = [f"scenario.duration_s={args.duration}"] if args.duration else []
+    overrides += args.set
     env = AwarenessBudgetEnv(args.scenario, overrides=overrides)
     results = evaluate(env, BASELINES, args.seeds)
     print(f"{args.scenario}: ego = {env.ego_name}, seeds {args.seeds}, mean ± 95 % CI over seeds")
