@@ -32,8 +32,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Generator
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -285,7 +284,8 @@ class AwarenessBank:
     def on_sample(self, sample: Sample) -> None:
         """Queue ``sample`` for its vehicle's own filter (which then decides the frame)."""
         if sample.vehicle >= self.n:
-            self.sim.transmit(sample.vehicle, FrameRequest(sample, self.sim.frame_bytes))
+            frame_bytes = self.sim.scenario.traffic.frame_bytes
+            self.sim.transmit(sample.vehicle, FrameRequest(sample, frame_bytes))
             return
         self.inboxes[sample.vehicle][sample.vehicle].put(sample)
 

@@ -1,9 +1,10 @@
 """Gymnasium and PettingZoo environments on cosim: learn when and what to share.
 
 Importing this package registers ``cosim/AwarenessBudget-v0`` (single ego vehicle,
-:class:`~cosim.gym.env.AwarenessBudgetEnv`); ``gymnasium.make("cosim.gym:cosim/AwarenessBudget-v0")``
-imports it on demand. The multi-agent version is :class:`~cosim.gym.multi.AwarenessBudgetParallelEnv`
-(PettingZoo, optional dependency); baselines are in :mod:`cosim.gym.policies`. See ``docs/gym.md``.
+:class:`~cosim.gym.env.AwarenessBudgetEnv`);
+``gymnasium.make("cosim.gym:cosim/AwarenessBudget-v0")`` imports it on demand. The multi-agent
+version is :class:`~cosim.gym.multi.AwarenessBudgetParallelEnv` (PettingZoo, an optional
+dependency); baselines are in :mod:`cosim.gym.policies`. See ``docs/gym.md``.
 """
 
 from __future__ import annotations

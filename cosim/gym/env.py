@@ -61,9 +61,14 @@ class ActionCodec:
         if rates_mbps is not None:
             bad = [r for r in rates_mbps if r not in RATE_SET_MBPS]
             if bad or not rates_mbps:
-                problems.append(f"rates_mbps: expected a non-empty subset of {RATE_SET_MBPS}, got {list(rates_mbps)}")
+                problems.append(
+                    f"rates_mbps: expected a non-empty subset of {RATE_SET_MBPS}, "
+                    f"got {list(rates_mbps)}"
+                )
         if tx_powers_dbm is not None:
-            bad_p = [p for p in tx_powers_dbm if not (isinstance(p, int | float) and -30 <= p <= 44.8)]
+            bad_p = [
+                p for p in tx_powers_dbm if not (isinstance(p, int | float) and -30 <= p <= 44.8)
+            ]
             if bad_p or not tx_powers_dbm:
                 problems.append(
                     f"tx_powers_dbm: expected non-empty dBm values in [-30, 44.8] "
@@ -89,9 +94,9 @@ class ActionCodec:
         if not self.space.contains(np.asarray(action) if not self.simple else _as_int(action)):
             raise GymConfigError(f"action {action!r} is outside the action space {self.space}")
         if self.simple:
-            return ShareDecision(CONTENTS[_as_int(action)])  # type: ignore[arg-type]
+            return ShareDecision(CONTENTS[_as_int(action)])
         c, p, r = (int(x) for x in np.asarray(action).ravel())
-        return ShareDecision(CONTENTS[c], rate_mbps=self.rates[r], tx_power_dbm=self.powers[p])  # type: ignore[arg-type]
+        return ShareDecision(CONTENTS[c], rate_mbps=self.rates[r], tx_power_dbm=self.powers[p])
 
 
 def _as_int(action: Any) -> Any:
@@ -100,7 +105,9 @@ def _as_int(action: Any) -> Any:
     return action
 
 
-def observation_space(max_neighbours: int, queue_limit: int, age_cap_s: float, distance_cap_m: float) -> spaces.Box:
+def observation_space(
+    max_neighbours: int, queue_limit: int, age_cap_s: float, distance_cap_m: float
+) -> spaces.Box:
     """The ``float32`` Box of :mod:`cosim.gym.spaces`' layout."""
     low = np.zeros(OWN_FEATURES + NEIGHBOUR_FEATURES * max_neighbours, dtype=np.float32)
     high = np.ones_like(low)
@@ -137,7 +144,9 @@ def make_weights(weights: RewardWeights | Mapping[str, float] | None) -> RewardW
     known = set(RewardWeights.__dataclass_fields__)
     unknown = sorted(set(weights) - known)
     if unknown:
-        raise GymConfigError(f"reward_weights: unknown {unknown}; expected keys from {sorted(known)}")
+        raise GymConfigError(
+            f"reward_weights: unknown {unknown}; expected keys from {sorted(known)}"
+        )
     return RewardWeights(**weights)
 
 
@@ -154,7 +163,7 @@ def prepare(
     return gym_scenario, models if models is not None else obtain_models(gym_scenario.scenario)
 
 
-class AwarenessBudgetEnv(gymnasium.Env[NDArray[np.float32], Any]):
+class AwarenessBudgetEnv(gymnasium.Env[NDArray[Any], Any]):
     """A single ego vehicle decides what its frames carry (see the module docstring).
 
     Parameters
@@ -187,7 +196,7 @@ class AwarenessBudgetEnv(gymnasium.Env[NDArray[np.float32], Any]):
         The members' models (default: learned or read from the cache as ``cosim run`` does).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 (Env's attribute)
 
     def __init__(
         self,
@@ -214,12 +223,16 @@ class AwarenessBudgetEnv(gymnasium.Env[NDArray[np.float32], Any]):
         names = tuple(self.models.names)
         if isinstance(ego, str):
             if ego not in names:
-                raise GymConfigError(f"ego: {ego!r} is not an awareness member; expected one of {list(names)}")
+                raise GymConfigError(
+                    f"ego: {ego!r} is not an awareness member; expected one of {list(names)}"
+                )
             self.ego = names.index(ego)
         elif isinstance(ego, int) and 0 <= ego < len(names):
             self.ego = ego
         else:
-            raise GymConfigError(f"ego: expected a name from {list(names)} or an index < {len(names)}, got {ego!r}")
+            raise GymConfigError(
+                f"ego: expected a name from {list(names)} or an index < {len(names)}, got {ego!r}"
+            )
         self.ego_name = names[self.ego]
         self.decision_samples = decision_samples
         self.max_neighbours = max_neighbours
@@ -227,9 +240,10 @@ class AwarenessBudgetEnv(gymnasium.Env[NDArray[np.float32], Any]):
         self.distance_cap_m = float(distance_cap_m)
         self.render_mode = render_mode
         self.action_space = self.codec.space
-        self.observation_space = observation_space(
+        self.box = observation_space(
             max_neighbours, self.gym_scenario.scenario.radio.queue_limit, age_cap_s, distance_cap_m
         )
+        self.observation_space = self.box
         self.episode: Episode | None = None
         self._links: list[tuple[int, int, bool]] = []
 
@@ -280,9 +294,9 @@ class AwarenessBudgetEnv(gymnasium.Env[NDArray[np.float32], Any]):
         if self.episode is None:
             raise RuntimeError("call reset() first")
         obs = self.episode.observation(self.ego).astype(np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return np.clip(obs, self.box.low, self.box.high)
 
-    def render(self) -> NDArray[np.uint8] | None:  # type: ignore[override]
+    def render(self) -> NDArray[np.uint8] | None:
         """An RGB image (H, W, 3) of the track, the vehicles and the last step's links."""
         if self.render_mode is None or self.episode is None:
             return None

@@ -15,9 +15,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from agents.worlds.base import World
 from cosim.awareness.bank import AwarenessBank, SharedAbnormality, ShareDecision
 from cosim.awareness.models import ModelSet
-from cosim.engine.hooks import FrameRequest
+from cosim.engine.hooks import ContentPolicy, Engine, FrameRequest
 from cosim.engine.kernel import Simulation
 from cosim.engine.records import Sample
 from cosim.engine.worlds import build_world
@@ -48,9 +49,9 @@ class BackgroundBeacons:
         self.bank = bank
         self.members = members
         self.background = background
-        self._sim: Simulation | None = None
+        self._sim: Engine | None = None
 
-    def attach(self, sim: Simulation) -> None:
+    def attach(self, sim: Engine) -> None:
         """Attach the bank to ``sim``."""
         self._sim = sim
         self.bank.attach(sim)
@@ -97,12 +98,12 @@ class Episode:
     ) -> None:
         scenario = gym_scenario.scenario
         background = gym_scenario.gym.background
-        world = build_world(scenario)
+        world: World = build_world(scenario)
         self.members = len(world.names)
         self.bank = AwarenessBank(
             models, members=self.members if background.count else None, share_rule=self._rule
         )
-        policy: BackgroundBeacons | AwarenessBank = self.bank
+        policy: ContentPolicy = self.bank
         if background.count:
             world = WithParked(world, background.positions_m())
             policy = BackgroundBeacons(self.bank, self.members, background)

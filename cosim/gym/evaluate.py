@@ -120,7 +120,11 @@ def summarise(results: Sequence[EpisodeResult]) -> dict[str, dict[str, tuple[flo
                 out[name][metric] = (math.nan, math.nan)
                 continue
             half = (
-                float(stats.t.ppf(0.975, values.size - 1) * values.std(ddof=1) / math.sqrt(values.size))
+                float(
+                    stats.t.ppf(0.975, values.size - 1)
+                    * values.std(ddof=1)
+                    / math.sqrt(values.size)
+                )
                 if values.size > 1
                 else math.nan
             )
@@ -131,15 +135,25 @@ def summarise(results: Sequence[EpisodeResult]) -> dict[str, dict[str, tuple[flo
 def format_table(results: Sequence[EpisodeResult]) -> str:
     """A Markdown table: one row per policy, mean ± 95 % half-width over seeds."""
     summary = summarise(results)
-    header = ["policy", "reward/step", "θ error", "position error (m)", "airtime (ms/s)", "CBR", "AUC"]
+    header = [
+        "policy",
+        "reward/step",
+        "θ error",
+        "position error (m)",
+        "airtime (ms/s)",
+        "CBR",
+        "AUC",
+    ]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for name, metrics in summary.items():
         cells = [name]
         for metric in METRICS:
             mean, half = metrics[metric]
             cells.append(
-                "—" if not math.isfinite(mean)
-                else f"{mean:.4f}" if not math.isfinite(half)
+                "—"
+                if not math.isfinite(mean)
+                else f"{mean:.4f}"
+                if not math.isfinite(half)
                 else f"{mean:.4f} ± {half:.4f}"
             )
         lines.append("| " + " | ".join(cells) + " |")

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
 from numpy.typing import NDArray
 from pettingzoo import ParallelEnv
 
@@ -38,7 +39,11 @@ class AwarenessBudgetParallelEnv(ParallelEnv[str, Obs, Any]):
     ``decision_samples``.
     """
 
-    metadata = {"name": "cosim_awareness_budget_v0", "render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "cosim_awareness_budget_v0",
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+    }
 
     def __init__(
         self,
@@ -72,7 +77,7 @@ class AwarenessBudgetParallelEnv(ParallelEnv[str, Obs, Any]):
         self.action_spaces = {a: self.codec.space for a in self.possible_agents}
         self.episode: Episode | None = None
         self._links: list[tuple[int, int, bool]] = []
-        self._np_random = np.random.default_rng()
+        self._np_random, _ = seeding.np_random()
         self._step = 0
 
     def observation_space(self, agent: str) -> spaces.Space[Any]:
@@ -88,7 +93,7 @@ class AwarenessBudgetParallelEnv(ParallelEnv[str, Obs, Any]):
     ) -> tuple[dict[str, Obs], dict[str, dict[str, Any]]]:
         """Start a run with ``scenario.seed = seed`` (or the next seed of the env's generator)."""
         if seed is not None:
-            self._np_random = np.random.default_rng(seed)
+            self._np_random, _ = seeding.np_random(seed)  # as Gymnasium's Env.reset
             run_seed = int(seed)
         else:
             run_seed = int(self._np_random.integers(0, 2**31 - 1))

@@ -149,7 +149,7 @@ class RandomPolicy:
             raise GymConfigError(f"space: expected Discrete or MultiDiscrete, got {space}")
         self.space = space
         self.seed = seed
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.Generator(np.random.PCG64(seed))
 
     def reset(self) -> None:
         """Keep drawing from the same stream (seeded once at construction)."""

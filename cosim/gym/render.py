@@ -40,8 +40,13 @@ def draw(
     m = episode.members
     if positions.shape[0] > m:
         ax.scatter(
-            positions[m:, 0], positions[m:, 1], marker="s", s=14, color="0.55",
-            label="background", zorder=2,
+            positions[m:, 0],
+            positions[m:, 1],
+            marker="s",
+            s=14,
+            color="0.55",
+            label="background",
+            zorder=2,
         )
     drawn: set[tuple[int, int, bool]] = set()
     for sender, receiver, delivered in links:
@@ -51,16 +56,24 @@ def draw(
         drawn.add(key)
         a, b = positions[sender], positions[receiver]
         ax.plot(
-            [a[0], b[0]], [a[1], b[1]],
+            [a[0], b[0]],
+            [a[1], b[1]],
             color="tab:green" if delivered else "tab:red",
-            ls="-" if delivered else "--", lw=1.5, zorder=3,
+            ls="-" if delivered else "--",
+            lw=1.5,
+            zorder=3,
             label="delivered" if delivered else "lost",
         )
     colours = ["tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive"]
     for i in range(m):
         ax.scatter(
-            positions[i, 0], positions[i, 1], s=60, color=colours[i % len(colours)], zorder=4,
-            edgecolors="black" if i in highlight else "none", linewidths=2,
+            positions[i, 0],
+            positions[i, 1],
+            s=60,
+            color=colours[i % len(colours)],
+            zorder=4,
+            edgecolors="black" if i in highlight else "none",
+            linewidths=2,
         )
         ax.annotate(world.names[i], positions[i], textcoords="offset points", xytext=(5, 5))
     handles, labels = ax.get_legend_handles_labels()

@@ -38,8 +38,9 @@ import math
 from dataclasses import dataclass, fields
 
 from channel.rates import RATES_MBPS
+from cosim.awareness.bank import ShareKind
 
-CONTENTS = ("skip", "abnormality", "observations")
+CONTENTS: tuple[ShareKind, ...] = ("skip", "abnormality", "observations")
 """Action index → frame content."""
 SKIP, ABNORMALITY, OBSERVATIONS = range(3)
 
@@ -114,7 +115,9 @@ class RewardWeights:
         for f in fields(self):
             value = getattr(self, f.name)
             if not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
-                problems.append(f"reward_weights.{f.name}: expected a finite number ≥ 0, got {value!r}")
+                problems.append(
+                    f"reward_weights.{f.name}: expected a finite number ≥ 0, got {value!r}"
+                )
         if not problems and self.cbr_target > 1.0:
             problems.append(f"reward_weights.cbr_target: expected ≤ 1, got {self.cbr_target!r}")
         if problems:

@@ -28,6 +28,7 @@ class WithParked:
         self, inner: World, parked_m: NDArray[np.float64], spec: VehicleSpec | None = None
     ) -> None:
         self.inner = inner
+        self.time_s = inner.time_s
         self.members = len(inner.names)
         self.parked_m = np.asarray(parked_m, dtype=np.float64).reshape(-1, 2)
         k = self.parked_m.shape[0]
@@ -38,14 +39,10 @@ class WithParked:
             for x, y in self.parked_m
         ]
 
-    @property
-    def time_s(self) -> float:
-        """Current simulation time (s)."""
-        return self.inner.time_s
-
     def step(self, dt_s: float) -> None:
         """Advance the moving vehicles by ``dt_s`` seconds."""
         self.inner.step(dt_s)
+        self.time_s = self.inner.time_s
 
     def positions_m(self) -> FloatArray:
         """Positions of all vehicles, shape (M + K, 2) (m)."""
@@ -67,6 +64,12 @@ class WithParked:
 def inner_row(states: VehicleStates, i: int) -> VehicleState:
     """Row ``i`` of ``states`` as a :class:`VehicleState`."""
     return VehicleState(
-        *(float(getattr(states, name)[i]) for name in VehicleStates.FIELDS[:7]),
+        float(states.x_m[i]),
+        float(states.y_m[i]),
+        float(states.heading_rad[i]),
+        float(states.speed_mps[i]),
+        float(states.accel_mps2[i]),
+        float(states.steering_rad[i]),
+        float(states.arc_m[i]),
         bool(states.abnormal[i]),
     )

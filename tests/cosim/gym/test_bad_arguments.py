@@ -16,7 +16,9 @@ from cosim.gym.spaces import GymConfigError, RewardWeights
 
 def test_unknown_scenario_key_names_the_dotted_key(short: list[str], models: ModelSet) -> None:
     with pytest.raises(ScenarioError) as err:
-        AwarenessBudgetEnv("emergency_stop", overrides=[*short, "radio.data_rate=18"], models=models)
+        AwarenessBudgetEnv(
+            "emergency_stop", overrides=[*short, "radio.data_rate=18"], models=models
+        )
     assert "radio.data_rate: unknown key (did you mean 'data_rate_mbps'?)" in str(err.value)
     assert "emergency_stop.toml" in str(err.value)
 
@@ -41,7 +43,7 @@ def test_missing_scenario_lists_the_shipped_ones() -> None:
 def test_awareness_must_be_on(tmp_path: Path, short: list[str]) -> None:
     path = tmp_path / "plain.toml"
     path.write_text("[scenario]\nduration_s = 2.0\n")
-    with pytest.raises(GymConfigError, match="awareness.enabled must be true"):
+    with pytest.raises(GymConfigError, match=r"awareness\.enabled must be true"):
         AwarenessBudgetEnv(path)
 
 
@@ -62,7 +64,7 @@ def test_bad_reward_weights(
 
 
 def test_negative_weight_object_is_refused_at_construction() -> None:
-    with pytest.raises(GymConfigError, match="reward_weights.position_m"):
+    with pytest.raises(GymConfigError, match=r"reward_weights\.position_m"):
         RewardWeights(position_m=-0.1)
 
 
@@ -95,7 +97,9 @@ def test_action_outside_the_space(action: object, short: list[str], models: Mode
 
 
 def test_multidiscrete_action_outside_the_space(short: list[str], models: ModelSet) -> None:
-    env = AwarenessBudgetEnv("emergency_stop", overrides=short, models=models, rates_mbps=(6.0, 27.0))
+    env = AwarenessBudgetEnv(
+        "emergency_stop", overrides=short, models=models, rates_mbps=(6.0, 27.0)
+    )
     env.reset(seed=1)
     with pytest.raises(GymConfigError, match="outside the action space MultiDiscrete"):
         env.step([2, 0, 2])

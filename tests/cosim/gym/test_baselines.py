@@ -24,14 +24,18 @@ def by_policy(results: list[EpisodeResult]) -> dict[str, EpisodeResult]:
 
 @pytest.fixture(scope="module")
 def loaded_results(model_cache: str, models: ModelSet) -> list[EpisodeResult]:
-    env = AwarenessBudgetEnv("loaded", overrides=[model_cache, "scenario.duration_s=3"], models=models)
+    env = AwarenessBudgetEnv(
+        "loaded", overrides=[model_cache, "scenario.duration_s=3"], models=models
+    )
     return evaluate(env, BASELINES, [1])
 
 
 def test_table_is_reproducible(
     loaded_results: list[EpisodeResult], model_cache: str, models: ModelSet
 ) -> None:
-    env = AwarenessBudgetEnv("loaded", overrides=[model_cache, "scenario.duration_s=3"], models=models)
+    env = AwarenessBudgetEnv(
+        "loaded", overrides=[model_cache, "scenario.duration_s=3"], models=models
+    )
     again = evaluate(env, BASELINES, [1])
     assert again == loaded_results
     assert format_table(again) == format_table(loaded_results)
@@ -77,7 +81,9 @@ def test_adaptive_rule_follows_the_link_features(short: list[str], models: Model
 
 
 def test_random_policy_does_not_touch_the_env_space(short: list[str], models: ModelSet) -> None:
-    env = AwarenessBudgetEnv("emergency_stop", overrides=short, models=models, rates_mbps=(3.0, 27.0))
+    env = AwarenessBudgetEnv(
+        "emergency_stop", overrides=short, models=models, rates_mbps=(3.0, 27.0)
+    )
     a, b = RandomPolicy(env.action_space, seed=3), RandomPolicy(env.action_space, seed=3)
     obs = np.zeros(env.observation_space.shape, dtype=np.float32)
     draws = [a(obs) for _ in range(20)]
@@ -87,9 +93,22 @@ def test_random_policy_does_not_touch_the_env_space(short: list[str], models: Mo
 
 def test_example_script_prints_the_table(model_cache: str) -> None:
     out = subprocess.run(
-        [sys.executable, "docs/examples/gym_baselines.py", "--scenario", "emergency_stop",
-         "--seeds", "1", "--duration", "1", "--set", model_cache],
-        cwd=ROOT, capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "docs/examples/gym_baselines.py",
+            "--scenario",
+            "emergency_stop",
+            "--seeds",
+            "1",
+            "--duration",
+            "1",
+            "--set",
+            model_cache,
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
         env={**os.environ, "PYTHONPATH": str(ROOT)},  # this checkout, not an installed cosim
     )
     lines = out.stdout.splitlines()

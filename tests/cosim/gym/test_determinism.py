@@ -12,7 +12,9 @@ from cosim.gym.policies import RandomPolicy
 from cosim.gym.spaces import RATE_SET_MBPS
 
 
-def episode(env: AwarenessBudgetEnv, seed: int | None) -> tuple[list[Any], list[float], list[dict[str, Any]]]:
+def episode(
+    env: AwarenessBudgetEnv, seed: int | None
+) -> tuple[list[Any], list[float], list[dict[str, Any]]]:
     policy = RandomPolicy(env.action_space, seed=11)
     obs, info = env.reset(seed=seed)
     observations, rewards, infos = [obs], [], [info]

@@ -21,7 +21,9 @@ ROOT = Path(__file__).resolve().parents[3]
 
 def test_import_registers_the_id(short: list[str], models: ModelSet) -> None:
     assert cosim.gym.ENV_ID in gymnasium.registry
-    env = gymnasium.make(cosim.gym.ENV_ID, scenario="emergency_stop", overrides=short, models=models)
+    env = gymnasium.make(
+        cosim.gym.ENV_ID, scenario="emergency_stop", overrides=short, models=models
+    )
     assert isinstance(env.unwrapped, AwarenessBudgetEnv)
     env.close()
 
@@ -38,19 +40,31 @@ def test_make_with_module_prefix_needs_no_import(model_cache: str, tmp_path: Pat
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
     )
-    assert out.stdout.split() == ["AwarenessBudgetEnv", f"({OWN_FEATURES + 4 * NEIGHBOUR_FEATURES},)", "2"]
+    assert out.stdout.split() == [
+        "AwarenessBudgetEnv",
+        f"({OWN_FEATURES + 4 * NEIGHBOUR_FEATURES},)",
+        "2",
+    ]
 
 
 def test_check_env_passes(short: list[str], models: ModelSet) -> None:
-    check_env(AwarenessBudgetEnv("emergency_stop", overrides=short, models=models), skip_render_check=True)
+    check_env(
+        AwarenessBudgetEnv("emergency_stop", overrides=short, models=models), skip_render_check=True
+    )
 
 
 def test_check_env_with_power_and_rate(short: list[str], models: ModelSet) -> None:
     env = AwarenessBudgetEnv(
-        "emergency_stop", overrides=short, models=models,
-        tx_powers_dbm=POWER_SET_DBM, rates_mbps=RATE_SET_MBPS, render_mode="rgb_array",
+        "emergency_stop",
+        overrides=short,
+        models=models,
+        tx_powers_dbm=POWER_SET_DBM,
+        rates_mbps=RATE_SET_MBPS,
+        render_mode="rgb_array",
     )
-    assert env.action_space == gymnasium.spaces.MultiDiscrete([3, len(POWER_SET_DBM), len(RATE_SET_MBPS)])
+    assert env.action_space == gymnasium.spaces.MultiDiscrete(
+        [3, len(POWER_SET_DBM), len(RATE_SET_MBPS)]
+    )
     check_env(env)
 
 

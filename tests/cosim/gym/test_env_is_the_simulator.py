@@ -13,7 +13,14 @@ from cosim.gym.policies import AlwaysObservations
 from cosim.outputs.results import build_summary, write_run
 
 ROOT = Path(__file__).resolve().parents[3]
-COMPARED = ("frames.csv", "transmissions.csv", "samples.csv", "awareness.csv", "roc.csv", "summary.json")
+COMPARED = (
+    "frames.csv",
+    "transmissions.csv",
+    "samples.csv",
+    "awareness.csv",
+    "roc.csv",
+    "summary.json",
+)
 
 
 @pytest.mark.parametrize("seed", [3, 8])
@@ -23,8 +30,19 @@ def test_always_observations_gives_cosim_run_outputs(
     duration = "scenario.duration_s=8"
     scenario = ROOT / "scenarios" / "emergency_stop.toml"
     code = cosim_main(
-        ["run", str(scenario), "--seed", str(seed), "--set", duration, "--set", model_cache,
-         "--out", str(tmp_path / "cli"), "--no-progress"]
+        [
+            "run",
+            str(scenario),
+            "--seed",
+            str(seed),
+            "--set",
+            duration,
+            "--set",
+            model_cache,
+            "--out",
+            str(tmp_path / "cli"),
+            "--no-progress",
+        ]
     )
     assert code == 0
     env = AwarenessBudgetEnv(scenario, overrides=[duration, model_cache])

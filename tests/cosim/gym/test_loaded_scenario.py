@@ -72,7 +72,9 @@ def test_loaded_scenario_binds_the_channel(model_cache: str, models: ModelSet) -
 
 def test_render_draws_track_vehicles_and_links(model_cache: str, models: ModelSet) -> None:
     env = AwarenessBudgetEnv(
-        "loaded", overrides=[model_cache, "scenario.duration_s=2"], models=models,
+        "loaded",
+        overrides=[model_cache, "scenario.duration_s=2"],
+        models=models,
         render_mode="rgb_array",
     )
     assert env.render() is None  # before reset
@@ -82,6 +84,6 @@ def test_render_draws_track_vehicles_and_links(model_cache: str, models: ModelSe
     assert image is not None and image.shape == (400, 480, 3) and image.dtype == np.uint8
     green = (image[..., 1] > 100) & (image[..., 0] < 80) & (image[..., 2] < 80)
     assert green.sum() > 20  # the delivered link between the carts
-    grey = (np.abs(image.astype(int) - 140).max(axis=-1) < 8)
+    grey = np.abs(image.astype(int) - 140).max(axis=-1) < 8
     assert grey.sum() > 50 * 9  # 50 parked squares of at least 3 × 3 pixels
     assert AwarenessBudgetEnv("loaded", overrides=[model_cache], models=models).render() is None

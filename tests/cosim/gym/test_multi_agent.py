@@ -17,7 +17,9 @@ def test_parallel_api_test_passes(short: list[str], models: ModelSet) -> None:
 
 def test_parallel_api_test_on_the_loaded_scenario(model_cache: str, models: ModelSet) -> None:
     env = AwarenessBudgetParallelEnv(
-        "loaded", overrides=[model_cache, "scenario.duration_s=1"], models=models,
+        "loaded",
+        overrides=[model_cache, "scenario.duration_s=1"],
+        models=models,
         rates_mbps=(6.0, 18.0),
     )
     parallel_api_test(env, num_cycles=20)
@@ -46,8 +48,10 @@ def test_same_seed_same_multi_agent_episode(short: list[str], models: ModelSet) 
         out = []
         while env.agents:
             actions = {a: int(rng.integers(3)) for a in env.agents}
-            obs, rewards, _, truncations, infos = env.step(actions)
-            out.append((tuple(o.tobytes() for o in obs.values()), tuple(rewards.values()), str(infos)))
+            obs, rewards, _, _truncations, infos = env.step(actions)
+            out.append(
+                (tuple(o.tobytes() for o in obs.values()), tuple(rewards.values()), str(infos))
+            )
         return out
 
     a, b, c = run(4), run(4), run(5)

@@ -34,7 +34,9 @@ def test_position_error_grows_with_skipped_beacons(short: list[str], models: Mod
         _, _, _, _, info = env.step(SKIP)
         last_sent_age_s = k * T + (episode.now_s - (episode.next_sample_s(0) - T))
         expected = SPEED_MPS * last_sent_age_s
-        assert info["position_error_m"] == pytest.approx(expected, abs=5 * NOISE_M + 0.02 * expected)
+        assert info["position_error_m"] == pytest.approx(
+            expected, abs=5 * NOISE_M + 0.02 * expected
+        )
         assert info["airtime_ms"] == 0.0
 
 
@@ -45,7 +47,7 @@ def test_age_of_information_and_loss_ratio_features(short: list[str], models: Mo
     )
     env.reset(seed=4)
     for _ in range(30):
-        obs, _, _, _, info = env.step(OBSERVATIONS)
+        obs, _, _, _, _info = env.step(OBSERVATIONS)
     slot = obs[OWN_FEATURES : OWN_FEATURES + NEIGHBOUR_FEATURES]
     mask, theta, age_s, plr, distance_m = slot.tolist()
     assert mask == 1.0
@@ -76,7 +78,9 @@ def test_cbr_of_two_carts_is_their_airtime_share(short: list[str], models: Model
 
 def test_reward_is_the_weighted_sum_of_its_terms(short: list[str], models: ModelSet) -> None:
     weights = RewardWeights(theta=2.0, position_m=0.3, airtime_ms=0.5, cbr=40.0, cbr_target=0.001)
-    env = AwarenessBudgetEnv("emergency_stop", overrides=short, models=models, reward_weights=weights)
+    env = AwarenessBudgetEnv(
+        "emergency_stop", overrides=short, models=models, reward_weights=weights
+    )
     env.reset(seed=2)
     for action in [OBSERVATIONS, SKIP, OBSERVATIONS, SKIP, SKIP, OBSERVATIONS]:
         _, reward, _, _, info = env.step(action)
