@@ -81,3 +81,18 @@ def test_power_action_reaches_the_frame(short: list[str], models: ModelSet) -> N
     env.step(np.array([OBSERVATIONS, 1, 0]))
     env.step(np.array([OBSERVATIONS, 0, 0]))
     assert powers == [23.0, 0.0]
+
+
+def test_decision_period_of_several_beacons(short: list[str], models: ModelSet) -> None:
+    env = AwarenessBudgetEnv("emergency_stop", overrides=short, models=models, decision_samples=3)
+    _, info = env.reset(seed=2)
+    start = info["time_s"]
+    _, _, _, _, info = env.step(OBSERVATIONS)
+    assert info["frames_on_air"] == 3
+    assert info["time_s"] - start == pytest.approx(0.3, abs=1e-9)
+    _, _, _, _, info = env.step(SKIP)
+    assert info["frames_on_air"] == 0
+    steps = 2
+    while not env.step(ABNORMALITY)[3]:
+        steps += 1
+    assert steps == pytest.approx(6.0 / 0.3, abs=1)
