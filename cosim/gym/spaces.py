@@ -91,10 +91,12 @@ class RewardWeights:
         costs 0.008, half of what one missing beacon costs in position error — on a free
         channel, sending every beacon pays.
     cbr : float
-        Surcharge per millisecond on the air and per unit of CBR above the target. 50: at
-        0.1 above the target a millisecond costs 5.1 instead of 0.1, a 74 B frame 0.41 — more
-        than two seconds of missing beacons cost: on a congested channel, beacons must buy
-        awareness that is otherwise lost.
+        Surcharge per millisecond on the air and per unit of CBR above the target. 100: at
+        0.1 above the target a millisecond costs 10.1 instead of 0.1, a 74 B frame 0.81 — as
+        much as a θ error twice the detection threshold: on a congested channel a beacon must
+        buy awareness that would otherwise be lost. Reactive DCC in its restrictive state
+        (CBR ≥ 0.62) cuts a station to about one frame per second; at the loaded scenario's
+        CBR (≈ 0.66) this price makes half the beacon rate pay off against every beacon.
     cbr_target : float
         0.6: the ETSI TS 102 687 reactive DCC's restrictive state starts near 0.6 (CBR ≥ 0.62).
     position_cap_m : float
@@ -106,7 +108,7 @@ class RewardWeights:
     theta: float = 1.0
     position_m: float = 0.1
     airtime_ms: float = 0.1
-    cbr: float = 50.0
+    cbr: float = 100.0
     cbr_target: float = 0.6
     position_cap_m: float = 10.0
 
