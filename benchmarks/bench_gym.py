@@ -27,20 +27,20 @@ ROOT = Path(__file__).resolve().parents[1]
 WARMUP_STEPS = 20
 
 
-def gym_step_s(env: AwarenessBudgetEnv, steps: int, seed: int) -> float:
-    """Mean wall time of ``steps`` steps after a warm-up (s)."""
+def gym_step_s(env: AwarenessBudgetEnv, steps: int, seed: int) -> tuple[float, float]:
+    """Mean wall and CPU time of ``steps`` steps after a warm-up (s)."""
     policy = AlwaysObservations(env.action_space)
     obs, _ = env.reset(seed=seed)
     for _ in range(WARMUP_STEPS):
         obs = env.step(policy(obs))[0]
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for _ in range(steps):
         obs = env.step(policy(obs))[0]
-    return (time.perf_counter() - start) / steps
+    return (time.perf_counter() - start) / steps, (time.process_time() - cpu) / steps
 
 
-def plain_run_s(env: AwarenessBudgetEnv, steps: int, seed: int) -> float:
-    """Wall time per 100 ms of the same stretch run straight through (s)."""
+def plain_run_s(env: AwarenessBudgetEnv, steps: int, seed: int) -> tuple[float, float]:
+    """Wall and CPU time per 100 ms of the same stretch run straight through (s)."""
     gym = env.gym_scenario.with_seed(seed)
     if gym.gym.background.count:  # the same world and policies as the env, without stopping
         episode = Episode(
@@ -56,9 +56,9 @@ def plain_run_s(env: AwarenessBudgetEnv, steps: int, seed: int) -> float:
         sim = Simulation(gym.scenario, content_policy=AwarenessBank(env.models))
     t0 = WARMUP_STEPS * sim.period_s
     sim.run(until_s=t0)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     sim.run(until_s=t0 + steps * sim.period_s)
-    return (time.perf_counter() - start) / steps
+    return (time.perf_counter() - start) / steps, (time.process_time() - cpu) / steps
 
 
 def main() -> None:
@@ -75,18 +75,27 @@ def main() -> None:
         step = min(gym_step_s(env, args.steps, seed=1) for _ in range(args.repeat))
         plain = min(plain_run_s(env, args.steps, seed=1) for _ in range(args.repeat))
         vehicles = len(env.episode.sim.names) if env.episode else 0
-        rows.append((name, vehicles, 1e3 * step, 1e3 * plain, 0.1 / step))
+        rows.append((name, vehicles, 1e3 * step[0], 1e3 * step[1], 1e3 * plain[0], 1e3 * plain[1]))
     load = os.getloadavg()
     lines = [
         f"Gym step time, {args.steps} steps of 100 ms (best of {args.repeat}), always "
         f"observations, rendering off; load average "
         f"{load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} on {os.cpu_count()} cores.",
         "",
-        "| scenario | vehicles | gym step (ms) | without the gym (ms per 100 ms) | × real time |",
-        "|---|---|---|---|---|",
+        "| scenario | vehicles | gym step, wall (ms) | CPU (ms) | without the gym, wall (ms) "
+        "| CPU (ms) |",
+        "|---|---|---|---|---|---|",
     ]
-    for name, n, step_ms, plain_ms, speed in rows:
-        lines.append(f"| {name} | {n} | {step_ms:.2f} | {plain_ms:.2f} | {speed:.0f} |")
+    for name, n, wall, cpu, plain_wall, plain_cpu in rows:
+        lines.append(
+            f"| {name} | {n} | {wall:.2f} | {cpu:.2f} | {plain_wall:.2f} | {plain_cpu:.2f} |"
+        )
+    lines += [
+        "",
+        "Wall time is what a training loop waits; CPU time is this process's own (less "
+        "sensitive to other processes on a shared machine). 'Without the gym': the same 100 ms "
+        "of simulated time run straight through by the kernel and the awareness bank.",
+    ]
     text = "\n".join(lines)
     print(text)
     if args.markdown is not None:

@@ -1,12 +1,17 @@
 """Evaluate the gym's baseline policies over seeds on the loaded scenario and print a table.
 
-Run from the repository root (takes a few minutes; ``--seeds`` and ``--duration`` shorten it)::
+Run it from the repository root as ``python docs/examples/gym_baselines.py --seeds 1 2 3 4 5``
+(about 15 minutes on a loaded 2-core machine; ``--seeds`` and ``--duration`` shorten it). The
+loaded scenario (``scenarios/gym/loaded.toml``) puts the two carts of the emergency stop beside
+50 parked vehicles beaconing 1100 B frames at 6 Mbps: the CBR sits above the 0.6 target, so
+every millisecond on the air costs the surcharge. No RL library is needed.
 
-    python docs/examples/gym_baselines.py --seeds 1 2 3 4 5
+Any scenario key can be changed with ``--set``, e.g. the carts' data rate
+(``--set radio.data_rate_mbps=6``), as if the file's table read::
 
-The loaded scenario (``scenarios/gym/loaded.toml``) puts the two carts of the emergency stop
-beside 50 parked vehicles beaconing 1100 B frames at 6 Mbps: the CBR sits above the 0.6 target,
-so every millisecond on the air costs the surcharge. No RL library is needed.
+    [radio]
+    data_rate_mbps = 6.0
+    tx_power_dbm = 20.0
 """
 
 from __future__ import annotations
