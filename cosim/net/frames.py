@@ -28,7 +28,7 @@ class Frame:
     size_bytes : int
         PSDU length on air (bytes).
     rate_mbps : float
-        802.11p data rate (Mbps).
+        802.11p data rate of this frame (Mbps).
     payload : object
         Opaque content (the kernel puts a sensor sample here).
     created_s : float
@@ -36,9 +36,11 @@ class Frame:
     tx_start_s, tx_end_s : float
         Start and end of its transmission at the sender (s); NaN until it goes on air.
     backoff_slots : int
-        Backoff drawn for it, in slots; ``-1`` when it got immediate access (no backoff drawn).
+        Backoff it waited for, in slots (drawn for it, or the sender's post-transmission
+        backoff it arrived during); ``-1`` when it got immediate access.
     tx_power_dbm : float or None
-        Transmit power chosen for this frame (dBm); ``None``: the station's configured power.
+        Transmit power of this frame (dBm); the medium always sets it (the station's power when
+        the frame did not choose one); ``None`` only for frames made outside a medium.
     """
 
     frame_id: int
@@ -139,6 +141,7 @@ FRAME_COLUMNS: dict[str, DTypeLike] = {
     "sender": np.int32,
     "size_bytes": np.int32,
     "rate_mbps": np.float64,
+    "tx_power_dbm": np.float64,
     "created_s": np.float64,
     "tx_start_s": np.float64,
     "tx_end_s": np.float64,
@@ -154,8 +157,8 @@ class FrameSubscriber(Protocol):
     Attributes
     ----------
     wants_out_of_range : bool
-        Whether :meth:`on_receptions` should also get a ``BELOW_SENSITIVITY`` row for every
-        station outside a frame's power cut-off (costs a row per station and frame).
+        Whether :meth:`on_receptions` should also get a ``SEN`` row for every active station
+        outside a frame's power cut-off (costs a row per station and frame).
     """
 
     wants_out_of_range: bool
@@ -193,7 +196,7 @@ class FrameLog:
     Parameters
     ----------
     wants_out_of_range : bool
-        Also write a ``BELOW_SENSITIVITY`` row for every station outside a frame's power cut-off.
+        Also write a ``SEN`` row for every active station outside a frame's power cut-off.
     """
 
     def __init__(self, wants_out_of_range: bool = False) -> None:
@@ -201,7 +204,9 @@ class FrameLog:
         self._rx = _Columns(_ROW_COLUMNS, 4096)
         self._pending: list[tuple[Any, ...]] = []
         self._pending_rows = 0
-        self._frame_rows: list[tuple[int, int, int, float, float, float, float, int, int]] = []
+        self._frame_rows: list[
+            tuple[int, int, int, float, float, float, float, float, int, int]
+        ] = []
 
     def on_frame(self, frame: Frame, cause: LossCause = LossCause.NONE) -> None:
         """Append one row to the frame table."""
@@ -211,6 +216,7 @@ class FrameLog:
                 frame.sender,
                 frame.size_bytes,
                 frame.rate_mbps,
+                math.nan if frame.tx_power_dbm is None else frame.tx_power_dbm,
                 frame.created_s,
                 frame.tx_start_s,
                 frame.tx_end_s,

@@ -14,7 +14,6 @@ from channel.protocols import LossCause
 from cosim.api import run
 from cosim.config.scenario import load_scenario
 from cosim.engine.kernel import Simulation
-from cosim.net.edca import access_category
 from cosim.net.phy import airtime_s
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -73,12 +72,18 @@ def test_parked_loss_ratio_equals_rician_closed_form(k_factor: float) -> None:
         "scenario.duration_s=600",
     )
     rec = sim.log.receptions()
-    n = rec["rx_time_s"].size
-    assert n >= 11_900  # 2 links × 10 Hz × 600 s, less the last frames still on air
-    assert set(np.unique(rec["cause"])) <= {LossCause.NONE, LossCause.BELOW_SENSITIVITY}
+    assert rec["rx_time_s"].size >= 11_900  # 2 links × 10 Hz × 600 s, less the frames on air
+    causes = {LossCause.NONE, LossCause.SEN, LossCause.PRO, LossCause.HALF_DUPLEX}
+    assert set(np.unique(rec["cause"])) <= causes
+    # Beacons of the two that start less than the collision window apart (phase difference
+    # plus jitter) are lost to half duplex, a MAC loss: the channel's closed form is for the rest.
+    channel = rec["cause"] != LossCause.HALF_DUPLEX
+    assert channel.mean() > 0.95
+    n = int(channel.sum())
     expected = rician_outage(k_factor, 10 ** (-margin_db / 10))
     tolerance = 4.5 * math.sqrt(expected * (1 - expected) / n)  # 4.5 binomial standard errors
-    assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
+    lost = float(np.isnan(rec["rx_time_s"][channel]).mean())
+    assert lost == pytest.approx(expected, abs=tolerance)
 
 
 @pytest.mark.parametrize("m", [1.0, 2.09])
@@ -100,7 +105,9 @@ def test_parked_loss_ratio_equals_nakagami_closed_form(tmp_path: Path, m: float)
     assert loss_ratio(sim) == pytest.approx(expected, abs=tolerance)
 
 
-def test_uncontended_delay_is_aifs_airtime_and_propagation(tmp_path: Path) -> None:
+def test_uncontended_delay_is_airtime_and_propagation(tmp_path: Path) -> None:
+    # Beacons 100 ms apart find the medium idle for far longer than AIFS: immediate access,
+    # sent at once (docs/mac-phy.md), so the delay is airtime + d/c.
     path = tmp_path / "no_fading.toml"
     path.write_text(
         '[scenario]\nduration_s = 10\n[channel]\nfading = "none"\n'
@@ -111,8 +118,7 @@ def test_uncontended_delay_is_aifs_airtime_and_propagation(tmp_path: Path) -> No
     rec = sim.log.receptions()
     ok = ~np.isnan(rec["rx_time_s"])
     delay = rec["rx_time_s"][ok] - rec["created_s"][ok]
-    aifs = access_category(sim.scenario.radio.access_category).aifs_s
-    expected = aifs + airtime_s(74, 18.0) + 150.0 / C_MPS
+    expected = airtime_s(74, 18.0) + 150.0 / C_MPS
     np.testing.assert_allclose(delay, expected, rtol=0, atol=1e-12)
 
 
