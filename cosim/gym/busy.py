@@ -8,8 +8,8 @@ For the first ``watched`` stations (the awareness members) it keeps
   ≥ ``threshold_dbm`` (−85 dBm, ETSI TS 102 687), so that :meth:`AirMeter.cbr` is the busy share
   of the last ``window_s`` (100 ms). A frame is known here at its end (the medium reports
   receptions at tx end), so a frame still on the air counts once it ends; frames that are each
-  below the threshold but together above it are not counted. The medium's own CBR (being added
-  on the radio branch) will replace this estimate when it lands;
+  below the threshold but together above it are not counted. Used only on an ideal link, which
+  has no medium; on the EDCA medium the gym reads the medium's own tracker (:mod:`cosim.net.cbr`);
 - the outcome of each frame between watched stations since the last :meth:`take_links`, for
   rendering.
 """

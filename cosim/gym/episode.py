@@ -156,6 +156,18 @@ class Episode:
         if isinstance(payload, Sample | SharedAbnormality):
             self.last_heard_s[receiver, frame.sender] = payload.time_s
 
+    def cbr(self, agent: int) -> float:
+        """``agent``'s channel busy ratio of the last complete 100 ms window (ETSI TS 102 687).
+
+        From the medium's tracker (:mod:`cosim.net.cbr`); an ideal link has no medium, and there
+        the gym's own meter gives the busy share of the last 100 ms.
+        """
+        now = self.now_s
+        if self.scenario.radio.ideal:
+            return self.meter.cbr(agent, now)
+        ratios = self.sim.medium.cbr.ratios(now)
+        return float(ratios[agent, -1]) if ratios.shape[1] else 0.0
+
     def next_sample_s(self, vehicle: int) -> float:
         """Time of ``vehicle``'s first sample after now (s)."""
         phase = self.sim.sampling_phase_s[vehicle]
@@ -180,7 +192,7 @@ class Episode:
         obs = np.zeros(OWN_FEATURES + NEIGHBOUR_FEATURES * k)
         now = self.now_s
         obs[0] = self.theta[agent, agent]
-        obs[1] = self.meter.cbr(agent, now)
+        obs[1] = self.cbr(agent)
         station = self.sim.stations[agent]
         obs[2] = min(station.queue_length, self.queue_limit) if isinstance(station, Station) else 0
         links = self.bank.links[agent]
@@ -222,7 +234,7 @@ class Episode:
             pos_err /= len(observers)
         airtime_ms = 1e3 * (self.meter.airtime_s[agent] - self._airtime_mark_s[agent])
         self._airtime_mark_s[agent] = self.meter.airtime_s[agent]
-        cbr = self.meter.cbr(agent, self.now_s)
+        cbr = self.cbr(agent)
         excess = max(0.0, cbr - w.cbr_target)
         price_per_ms = w.airtime_ms + w.cbr * excess
         reward = -(w.theta * theta_err + w.position_m * pos_err + price_per_ms * airtime_ms)
