@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,8 @@ from cosim.engine.records import Sample
 from cosim.gym.env import AwarenessBudgetEnv
 from cosim.gym.spaces import ABNORMALITY, OBSERVATIONS, SKIP
 from cosim.net.phy import airtime_s
+
+SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
 
 
 def test_content_actions(short: list[str], models: ModelSet) -> None:
@@ -96,3 +100,35 @@ def test_decision_period_of_several_beacons(short: list[str], models: ModelSet) 
     while not env.step(ABNORMALITY)[3]:
         steps += 1
     assert steps == pytest.approx(6.0 / 0.3, abs=1)
+
+
+@pytest.mark.parametrize("power_dbm", [0.0, 10.0, 23.0])
+def test_power_action_sets_the_received_power(
+    power_dbm: float, short: list[str], models: ModelSet, tmp_path: Path
+) -> None:
+    """Without fading the follower receives P_tx + Friis gain at the logged distance."""
+    text = (SCENARIOS / "emergency_stop.toml").read_text()
+    text = text.replace('fading = "rician"\nk_factor = 3.0', 'fading = "none"')
+    assert 'fading = "none"' in text
+    path = tmp_path / "no_fading.toml"
+    path.write_text(text)
+    training = f"awareness.training={SCENARIOS / 'perimeter_monitoring.toml'}"
+    env = AwarenessBudgetEnv(
+        path,
+        overrides=[*short, training],
+        models=models,
+        tx_powers_dbm=(0.0, 10.0, 23.0),
+    )
+    env.reset(seed=5)
+    index = (0.0, 10.0, 23.0).index(power_dbm)
+    for _ in range(3):
+        env.step(np.array([OBSERVATIONS, index, 0]))
+    episode = env.episode
+    assert episode is not None
+    rec = episode.sim.log.receptions()
+    mine = (rec["sender"] == 0) & (rec["receiver"] == 1)
+    distance = rec["distance_m"][mine]
+    wavelength_m = 299_792_458.0 / 5.9e9
+    friis_db = 20 * np.log10(wavelength_m / (4 * np.pi * distance))
+    np.testing.assert_allclose(rec["rx_power_dbm"][mine], power_dbm + friis_db, atol=1e-9)
+    assert mine.sum() == 3
