@@ -1,62 +1,46 @@
-"""The environment is the simulator: with "always observations" it reproduces ``cosim run``."""
+"""The environment is the simulator: with "always observations" it reproduces ``cosim run``.
+
+``cosim run`` simulates with :func:`cosim.run.simulate`; the episode must hold the same frame
+log, samples, filter outputs and detection results, array for array.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from cosim.cli import main as cosim_main
-from cosim.engine.completed import CompletedRun
+from cosim.config.scenario import load_scenario
 from cosim.gym.env import AwarenessBudgetEnv
 from cosim.gym.policies import AlwaysObservations
-from cosim.outputs.results import build_summary, write_run
+from cosim.run import simulate
 
 ROOT = Path(__file__).resolve().parents[3]
-COMPARED = (
-    "frames.csv",
-    "transmissions.csv",
-    "samples.csv",
-    "awareness.csv",
-    "roc.csv",
-    "summary.json",
-)
+
+
+def assert_columns_equal(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
 @pytest.mark.parametrize("seed", [3, 8])
-def test_always_observations_gives_cosim_run_outputs(
-    seed: int, model_cache: str, tmp_path: Path
-) -> None:
-    duration = "scenario.duration_s=8"
-    scenario = ROOT / "scenarios" / "emergency_stop.toml"
-    code = cosim_main(
-        [
-            "run",
-            str(scenario),
-            "--seed",
-            str(seed),
-            "--set",
-            duration,
-            "--set",
-            model_cache,
-            "--out",
-            str(tmp_path / "cli"),
-            "--no-progress",
-        ]
-    )
-    assert code == 0
-    env = AwarenessBudgetEnv(scenario, overrides=[duration, model_cache])
+def test_always_observations_gives_cosim_run_results(seed: int, model_cache: str) -> None:
+    path = ROOT / "scenarios" / "emergency_stop.toml"
+    overrides = ["scenario.duration_s=8", model_cache]
+    done = simulate(load_scenario(path, [*overrides, f"scenario.seed={seed}"]))
+    env = AwarenessBudgetEnv(path, overrides=overrides)
     policy = AlwaysObservations(env.action_space)
     obs, info = env.reset(seed=seed)
     assert info["seed"] == seed
     while not env.step(policy(obs))[3]:
         pass
     episode = env.episode
-    assert episode is not None
-    done = CompletedRun(episode.sim, episode.bank)
-    (tmp_path / "gym").mkdir()
-    write_run(done, tmp_path / "gym", build_summary(done), plots=False)
-    for name in COMPARED:
-        cli = (tmp_path / "cli" / name).read_bytes()
-        assert (tmp_path / "gym" / name).read_bytes() == cli, name
-    assert b'"seed": %d' % seed in (tmp_path / "gym" / "summary.json").read_bytes()
+    assert episode is not None and done.bank is not None
+    assert_columns_equal(episode.sim.log.frames(), done.sim.log.frames())
+    assert_columns_equal(episode.sim.log.receptions(), done.sim.log.receptions())
+    assert_columns_equal(episode.sim.samples.columns(), done.sim.samples.columns())
+    assert_columns_equal(episode.bank.views.columns(), done.bank.views.columns())
+    assert episode.bank.evaluate()[0] == done.bank.evaluate()[0]
+    assert episode.bank.sent_kinds == done.bank.sent_kinds
