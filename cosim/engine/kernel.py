@@ -153,10 +153,14 @@ class Simulation:
                 self.medium.set_active(self.active)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
         self.jitter_s = scenario.traffic.jitter_s
+        phases: list[float] = []
         for i in range(n):
             timing = self.streams.generator(Purpose.SAMPLING_PHASE, self.names[i])
             phase_s = float(timing.uniform(0, self.period_s))
+            phases.append(phase_s)
             self.env.process(self._sampling(i, phase_s, timing))
+        self.sampling_phase_s: tuple[float, ...] = tuple(phases)
+        """Vehicle i's beacon k is due at ``sampling_phase_s[i] + k · period_s`` (+ jitter) (s)."""
         self.content_policy: ContentPolicy = (
             content_policy if content_policy is not None else ObservationFrames()
         )
