@@ -12,7 +12,7 @@ clips it at 0 (a motor that only drives). At standstill P = 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -27,6 +27,15 @@ from agents.vehicle import (
 from agents.worlds.base import World
 
 POWER_MODES = ("signed", "traction")
+
+
+@runtime_checkable
+class RecordedPower(Protocol):
+    """A world that may know its vehicles' rotor power (a replayed log with a power column)."""
+
+    def recorded_power_w(self, index: int) -> float | None:
+        """Vehicle ``index``'s power now (W), or None to compute it from speed and acceleration."""
+        ...
 
 
 def rotor_power_w(
@@ -138,6 +147,7 @@ class VehicleSensor:
         self.noise = noise
         self.rng = rng
         self._spec = world.specs[index]
+        self._recorded = world if isinstance(world, RecordedPower) else None
         self._std = (
             noise.position_std_m,
             noise.position_std_m,
@@ -158,7 +168,12 @@ class VehicleSensor:
             state = self.world.state_of(self.index)
         zx, zy, zs, zp = self.rng.standard_normal(4).tolist()
         sx, sy, ss, sp = self._std
-        power = rotor_power_w(state.speed_mps, state.accel_mps2, self._spec, self.noise.power_mode)
+        recorded = self._recorded.recorded_power_w(self.index) if self._recorded else None
+        power = (
+            recorded
+            if recorded is not None
+            else rotor_power_w(state.speed_mps, state.accel_mps2, self._spec, self.noise.power_mode)
+        )
         return Observation(
             state.x_m + sx * zx,
             state.y_m + sy * zy,

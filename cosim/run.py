@@ -15,6 +15,7 @@ from cosim.config.scenario import Scenario
 from cosim.engine.completed import CompletedRun
 from cosim.engine.kernel import Simulation
 from cosim.outputs.atomic import staged_directory
+from cosim.outputs.motion_log import MotionRecorder, PopulationHistory
 from cosim.outputs.report import format_report
 from cosim.outputs.results import build_summary, write_run
 
@@ -56,7 +57,8 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
         bank = AwarenessBank(models)
         origin = models.origin
     sim = Simulation(scenario, content_policy=bank)
-    done = CompletedRun(sim, bank, origin)
+    motion = MotionRecorder(sim) if scenario.mobility.record_motion else None
+    done = CompletedRun(sim, bank, origin, PopulationHistory(sim), motion)
     if not progress:
         sim.run()
         return done

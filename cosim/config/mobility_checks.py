@@ -5,10 +5,12 @@ Imported only when a table is otherwise valid: it imports the agents (highway-en
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from agents.controllers import IdmParams
 from agents.pedestrian import PedestrianEvent
 from agents.vehicle import VehicleConfigError
-from agents.worlds import ParkedWorldConfig, TrackWorldConfig
+from agents.worlds import LogFormatError, LogWorldConfig, ParkedWorldConfig, TrackWorldConfig
 from agents.worlds import build_world as build_agents_world
 from cosim.config.mobility_section import MobilitySection
 from cosim.errors import Problem
@@ -36,7 +38,27 @@ PARKED_KEYS = {
 }
 
 
-def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldConfig:
+LOG_KEYS = {
+    "wheelbase_m": "mobility.derive.wheelbase_m",
+    "smoothing_s": "mobility.derive.smoothing_s",
+}
+
+WorldConfig = TrackWorldConfig | ParkedWorldConfig | LogWorldConfig
+
+
+def log_config(mobility: MobilitySection) -> LogWorldConfig:
+    """The log replay of a ``kind = "trace"`` or ``"one"`` mobility table."""
+    one = mobility.kind == "one"
+    return LogWorldConfig(
+        path=Path(mobility.one.path if one else mobility.trace.path),
+        format="one" if one else "csv",
+        normalize=mobility.one.normalize,
+        wheelbase_m=mobility.derive.wheelbase_m,
+        smoothing_s=mobility.derive.smoothing_s,
+    )
+
+
+def world_config(mobility: MobilitySection) -> WorldConfig:
     """The agents-side configuration of a scenario's mobility.
 
     Raises
@@ -45,6 +67,8 @@ def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldCon
         The combination of values is not drivable (e.g. a pedestrian closer than the
         emergency stopping distance).
     """
+    if mobility.kind in ("trace", "one"):
+        return log_config(mobility)
     if mobility.kind == "parked":
         p = mobility.parked
         return ParkedWorldConfig(
@@ -89,11 +113,28 @@ def mobility_problems(mobility: MobilitySection) -> list[Problem]:
     The world is built (a few milliseconds) because some checks, such as a platoon longer
     than the lap, need the track.
     """
+    if mobility.kind in ("trace", "one"):
+        return log_problems(mobility)
     keys = PARKED_KEYS if mobility.kind == "parked" else TRACK_KEYS
     try:
         build_agents_world(world_config(mobility))  # some checks need the built track
     except VehicleConfigError as exc:
         return [Problem(dotted_key(key, keys), msg) for key, msg in exc.problems]
+    return []
+
+
+def log_problems(mobility: MobilitySection) -> list[Problem]:
+    """Problems of a log replay: the file's rows and columns, or the derivation keys."""
+    path_key = f"mobility.{mobility.kind}.path"
+    config = log_config(mobility)
+    if not config.path.is_file():
+        return []  # reported by resolve_mobility
+    try:
+        build_agents_world(config)
+    except LogFormatError as exc:
+        return [Problem(path_key, msg) for _, msg in exc.problems]
+    except VehicleConfigError as exc:
+        return [Problem(dotted_key(key, LOG_KEYS), msg) for key, msg in exc.problems]
     return []
 
 

@@ -1,10 +1,15 @@
-"""``[mobility]``: how vehicles move (track, road, parked) and its sub-tables."""
+"""``[mobility]``: how vehicles move (track, road, parked, logs, SUMO) and its sub-tables."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from cosim.config.schema import meta
+from cosim.errors import Problem
+
+KINDS = ("track", "road", "parked", "trace", "one", "sumo")
 
 
 @dataclass(frozen=True)
@@ -76,11 +81,48 @@ class ParkedSection:
 
 
 @dataclass(frozen=True)
+class TraceSection:
+    """``[mobility.trace]``: a recorded CSV log (``docs/worlds.md``)."""
+
+    path: str = field(
+        default="",
+        metadata=meta("trace: CSV log time_s, vehicle, x_m, y_m[, ...] (relative to this file)"),
+    )
+
+
+@dataclass(frozen=True)
+class OneSection:
+    """``[mobility.one]``: a ONE ExternalMovement trace."""
+
+    path: str = field(
+        default="", metadata=meta("one: ExternalMovement file (relative to this file)")
+    )
+    normalize: bool = field(
+        default=True,
+        metadata=meta("one: times and positions relative to the header's minima, as ONE does"),
+    )
+
+
+@dataclass(frozen=True)
+class DeriveSection:
+    """``[mobility.derive]``: sensor channels derived from logged positions."""
+
+    wheelbase_m: float = field(
+        default=2.5, metadata=meta("bicycle-model wheelbase for derived steering (m)", gt=0.0)
+    )
+    smoothing_s: float = field(
+        default=0.0,
+        metadata=meta("Gaussian σ on positions before differentiating (s); 0 = none", min=0.0),
+    )
+
+
+@dataclass(frozen=True)
 class MobilitySection:
     """``[mobility]``: how vehicles move."""
 
     kind: str = field(
-        default="track", metadata=meta("track | road | parked", choices=("track", "road", "parked"))
+        default="track",
+        metadata=meta("track | road | parked | trace | one | sumo", choices=KINDS),
     )
     motion_step_s: float = field(
         default=0.02, metadata=meta("kinematics integration step (s)", gt=0.0, max=0.1)
@@ -96,3 +138,33 @@ class MobilitySection:
     follower: FollowerSection = field(default_factory=FollowerSection)
     pedestrian: PedestrianSection = field(default_factory=PedestrianSection)
     parked: ParkedSection = field(default_factory=ParkedSection)
+    trace: TraceSection = field(default_factory=TraceSection)
+    one: OneSection = field(default_factory=OneSection)
+    derive: DeriveSection = field(default_factory=DeriveSection)
+    record_motion: bool = field(
+        default=False,
+        metadata=meta(
+            "write motion.csv: every vehicle's true state at every motion step "
+            "(cosim export reads it)"
+        ),
+    )
+
+
+def resolve_mobility(
+    section: MobilitySection, base_dir: Path, problems: list[Problem]
+) -> MobilitySection:
+    """Make the log paths of ``section`` absolute (against ``base_dir``) and check they exist."""
+    trace_path = str((base_dir / section.trace.path).resolve()) if section.trace.path else ""
+    one_path = str((base_dir / section.one.path).resolve()) if section.one.path else ""
+    wanted = {"trace": ("mobility.trace.path", trace_path), "one": ("mobility.one.path", one_path)}
+    if section.kind in wanted:
+        key, path = wanted[section.kind]
+        if not path:
+            problems.append(Problem(key, f"missing: kind = {section.kind!r} needs a file"))
+        elif not Path(path).is_file():
+            problems.append(Problem(key, f"file not found: {path}"))
+    return dataclasses.replace(
+        section,
+        trace=dataclasses.replace(section.trace, path=trace_path),
+        one=dataclasses.replace(section.one, path=one_path),
+    )

@@ -17,7 +17,7 @@ from typing import Any
 
 from cosim.config.awareness_section import AwarenessSection, resolve_awareness
 from cosim.config.channel_section import ChannelConfig, build_channel_config
-from cosim.config.mobility_section import MobilitySection
+from cosim.config.mobility_section import MobilitySection, resolve_mobility
 from cosim.config.overrides import apply_overrides
 from cosim.config.radio import RadioSection, TrafficSection
 from cosim.config.schema import build_section, meta, to_table, unknown_key
@@ -100,6 +100,7 @@ def validate_table(
     channel = build_channel_config(
         raw_channel if isinstance(raw_channel, Mapping) else {}, "channel", problems
     )
+    sections["mobility"] = resolve_mobility(sections["mobility"], base_dir or Path.cwd(), problems)
     problems.extend(cross_checks(sections))
     sections["awareness"] = resolve_awareness(
         sections["awareness"], base_dir or Path.cwd(), problems

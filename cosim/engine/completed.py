@@ -9,6 +9,7 @@ from cosim.engine.kernel import Simulation
 
 if TYPE_CHECKING:  # the bank imports the engine, never the other way at run time
     from cosim.awareness.bank import AwarenessBank
+    from cosim.outputs.motion_log import MotionRecorder, PopulationHistory
 
 
 @dataclass
@@ -18,3 +19,5 @@ class CompletedRun:
     sim: Simulation
     bank: AwarenessBank | None = None
     models_origin: str | None = None
+    population: PopulationHistory | None = None
+    motion: MotionRecorder | None = None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agents.worlds import ParkedWorldConfig
+from agents.worlds import LogWorldConfig, ParkedWorldConfig
 from agents.worlds import build_world as build_agents_world
 from agents.worlds.base import World
 from agents.worlds.names import default_names
@@ -18,6 +18,8 @@ def build_world(scenario: Scenario) -> World:
 def vehicle_names(scenario: Scenario) -> tuple[str, ...]:
     """Names of the scenario's vehicles, in station order, without building the world."""
     config = world_config(scenario.mobility)
+    if isinstance(config, LogWorldConfig):
+        return tuple(log.name for log in config.read())
     if isinstance(config, ParkedWorldConfig):
         return config.names or default_names(config.count)
     return config.names or default_names(config.n_vehicles)

@@ -15,6 +15,8 @@ from channel.protocols import LossCause
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
 from cosim.outputs.link_stats import link_summary
+from cosim.outputs.motion_log import MOTION_FILE
+from cosim.outputs.one_report import REPORT_FILE, one_report
 from cosim.outputs.plots import plot_communication
 from cosim.outputs.tables import write_csv
 
@@ -87,6 +89,7 @@ def write_run(
     write_csv(out_dir / "frames.csv", with_cause_names(receptions))
     write_csv(out_dir / "transmissions.csv", sim.log.frames())
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
+    write_world_outputs(done, out_dir)
     if plots:
         plot_communication(
             receptions, sim.names, sim.sensitivity_dbm, sim.mean_rx_power_dbm, out_dir
@@ -94,6 +97,27 @@ def write_run(
     if done.bank is not None:
         write_awareness(done, out_dir, plots=plots)
     logger.info("wrote results to %s", out_dir)
+
+
+def write_world_outputs(done: CompletedRun, out_dir: Path) -> None:
+    """``one_report.txt`` and, when recorded, ``motion.csv``."""
+    sim = done.sim
+    frames = sim.log.frames()
+    present = (
+        done.population.count_at(frames["created_s"])
+        if done.population is not None
+        else np.full(frames["created_s"].size, len(sim.names), dtype=np.int64)
+    )
+    text = one_report(
+        sim.scenario.name,
+        sim.scenario.scenario.duration_s,
+        frames,
+        sim.log.receptions(),
+        present,
+    )
+    atomic_write_text(out_dir / REPORT_FILE, text)
+    if done.motion is not None:
+        done.motion.write(out_dir / MOTION_FILE)
 
 
 def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) -> None:
