@@ -37,8 +37,9 @@ def smooth_series(times_s: FloatArray, values: FloatArray, sigma_s: float) -> Fl
     v = np.asarray(values, dtype=np.float64)
     if sigma_s <= 0.0 or t.size < 2:
         return v.copy()
-    lo = np.searchsorted(t, t - 4.0 * sigma_s, side="left")
-    hi = np.searchsorted(t, t + 4.0 * sigma_s, side="right")
+    half = 4.0 * sigma_s + 1e-9  # a grid point at exactly 4σ is kept on both sides
+    lo = np.searchsorted(t, t - half, side="left")
+    hi = np.searchsorted(t, t + half, side="right")
     out = np.empty_like(v)
     for k in range(t.size):
         window = slice(int(lo[k]), int(hi[k]))

@@ -76,7 +76,25 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     sub.add_parser("channels", help="list the registered channel models and their parameters")
+    add_export_command(sub)
     return parser
+
+
+def add_export_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``cosim export FORMAT RUN_DIR [--out FILE]`` (see :mod:`cosim.export`)."""
+    export = sub.add_parser("export", help="write a run's true motion in another tool's format")
+    export.add_argument("format", choices=("one-movement",), help="one-movement: ONE trace")
+    export.add_argument("run_dir", type=Path, help="a run directory with motion.csv")
+    export.add_argument("--out", type=out_dir, help="file to write (default: in RUN_DIR)")
+
+
+def run_export_command(args: argparse.Namespace) -> int:
+    """``cosim export``: one file written, its path printed."""
+    from cosim.export import export_one_movement
+
+    target = export_one_movement(args.run_dir, args.out)
+    print(f"wrote {target}")
+    return EXIT_OK
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
@@ -126,6 +144,8 @@ def dispatch(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.command == "sweep":
         return run_sweep_command(args)
+    if args.command == "export":
+        return run_export_command(args)
     overrides = list(args.overrides)
     if getattr(args, "seed", None) is not None:
         overrides.append(f"scenario.seed={args.seed}")
