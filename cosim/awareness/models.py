@@ -29,6 +29,7 @@ from agents.learning import (
 )
 from agents.learning import train as train_dbn
 from cosim.config.awareness_section import OBSERVABLE, AwarenessSection
+from cosim.config.mobility_section import input_files
 from cosim.config.scenario import Scenario, load_scenario
 from cosim.engine.kernel import Simulation
 from cosim.engine.seeds import Purpose, Role, Streams
@@ -192,6 +193,10 @@ def cache_key(training: Scenario, awareness: AwarenessSection) -> str:
         "cosim_version": cosim.__version__,
         "code": training_code_digest(),
         "training": {**{name: table[name] for name in TRAINING_SECTIONS}, "scenario": scenario},
+        "mobility_files": [
+            hashlib.sha256(path.read_bytes()).hexdigest()
+            for path in input_files(training.mobility)
+        ],
         "learning": {
             "observe": list(awareness.observe),
             "state_nodes": awareness.state_nodes,

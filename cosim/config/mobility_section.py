@@ -168,3 +168,12 @@ def resolve_mobility(
         trace=dataclasses.replace(section.trace, path=trace_path),
         one=dataclasses.replace(section.one, path=one_path),
     )
+
+
+def input_files(section: MobilitySection) -> tuple[Path, ...]:
+    """Files the motion of ``section`` is read from (its paths are absolute once resolved)."""
+    if section.kind == "trace":
+        return (Path(section.trace.path),)
+    if section.kind == "one":
+        return (Path(section.one.path),)
+    return ()

@@ -26,7 +26,8 @@ def problems(path: Path) -> list[str]:
 def test_ids_are_text_quoted_or_not_and_rows_interleave(tmp_path: Path) -> None:
     path = write(
         tmp_path,
-        'time_s,vehicle,x_m,y_m\n0.0,1,0,0\n0.0,"01",5,5\n0.3," 1 ",1,0\n0.5,"1",2,0\n1.25,01,6,5\n',
+        'time_s,vehicle,x_m,y_m\n0.0,1,0,0\n0.0,"01",5,5\n'
+        '0.3," 1 ",1,0\n0.5,"1",2,0\n1.25,01,6,5\n',
     )
     logs = read_trace_csv(path)
     assert [log.name for log in logs] == ["1", "01"]
