@@ -155,6 +155,10 @@ class VehicleSensor:
             noise.power_std_w,
         )
 
+    def rekey(self, rng: np.random.Generator) -> None:
+        """Draw noise from ``rng`` from now on (a new vehicle took this sensor's slot)."""
+        self.rng = rng
+
     def sample(self, state: VehicleState | None = None) -> Observation:
         """Observe the vehicle now.
 

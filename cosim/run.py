@@ -14,6 +14,7 @@ from cosim.awareness.models import obtain_models
 from cosim.config.scenario import Scenario
 from cosim.engine.completed import CompletedRun
 from cosim.engine.kernel import Simulation
+from cosim.engine.worlds import close_world
 from cosim.outputs.atomic import staged_directory
 from cosim.outputs.motion_log import MotionRecorder, PopulationHistory
 from cosim.outputs.report import format_report
@@ -59,9 +60,18 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
     sim = Simulation(scenario, content_policy=bank)
     motion = MotionRecorder(sim) if scenario.mobility.record_motion else None
     done = CompletedRun(sim, bank, origin, PopulationHistory(sim), motion)
+    try:
+        run_simulation(sim, scenario, progress)
+    finally:
+        close_world(sim.world)
+    return done
+
+
+def run_simulation(sim: Simulation, scenario: Scenario, progress: bool) -> None:
+    """Run ``sim`` to the scenario's end, with a progress bar if asked."""
     if not progress:
         sim.run()
-        return done
+        return
     from tqdm import tqdm
 
     duration_s = scenario.scenario.duration_s
@@ -71,7 +81,6 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> CompletedRun:
             bar.update(now_s - bar.n)
 
         sim.run(progress=advance)
-    return done
 
 
 def run_scenario(

@@ -13,6 +13,7 @@ from agents.worlds.base import World
 from agents.worlds.log_world import LogWorld
 from agents.worlds.one_movement import read_one_movement
 from agents.worlds.parked_world import ParkedWorld, ParkedWorldConfig
+from agents.worlds.sumo_world import SumoWorld, SumoWorldConfig
 from agents.worlds.trace_csv import read_trace_csv
 from agents.worlds.trace_world import Trace, TraceWorld, record_trace
 from agents.worlds.track_world import TrackWorld, TrackWorldConfig, emergency_stop_config
@@ -24,6 +25,8 @@ __all__ = [
     "LogWorldConfig",
     "ParkedWorld",
     "ParkedWorldConfig",
+    "SumoWorld",
+    "SumoWorldConfig",
     "Trace",
     "TraceWorld",
     "TraceWorldConfig",
@@ -100,9 +103,15 @@ class LogWorldConfig:
 
 
 def build_world(
-    config: TrackWorldConfig | ParkedWorldConfig | TraceWorldConfig | LogWorldConfig,
+    config: TrackWorldConfig
+    | ParkedWorldConfig
+    | TraceWorldConfig
+    | LogWorldConfig
+    | SumoWorldConfig,
 ) -> World:
     """The world described by ``config``."""
+    if isinstance(config, SumoWorldConfig):
+        return SumoWorld(config)
     if isinstance(config, LogWorldConfig):
         return LogWorld(config.read(), config.wheelbase_m, config.smoothing_s)
     if isinstance(config, TrackWorldConfig):

@@ -40,3 +40,12 @@ class World(Protocol):
     def state_of(self, index: int) -> VehicleState:
         """One vehicle's state at ``time_s`` (scalars; cheap)."""
         ...
+
+
+@runtime_checkable
+class Closable(Protocol):
+    """A world holding something outside Python (a SUMO simulation) until :meth:`close`."""
+
+    def close(self) -> None:
+        """Release it; the world is not stepped afterwards."""
+        ...

@@ -194,8 +194,7 @@ def cache_key(training: Scenario, awareness: AwarenessSection) -> str:
         "code": training_code_digest(),
         "training": {**{name: table[name] for name in TRAINING_SECTIONS}, "scenario": scenario},
         "mobility_files": [
-            hashlib.sha256(path.read_bytes()).hexdigest()
-            for path in input_files(training.mobility)
+            hashlib.sha256(path.read_bytes()).hexdigest() for path in input_files(training.mobility)
         ],
         "learning": {
             "observe": list(awareness.observe),

@@ -10,8 +10,15 @@ from pathlib import Path
 from agents.controllers import IdmParams
 from agents.pedestrian import PedestrianEvent
 from agents.vehicle import VehicleConfigError
-from agents.worlds import LogFormatError, LogWorldConfig, ParkedWorldConfig, TrackWorldConfig
+from agents.worlds import (
+    LogFormatError,
+    LogWorldConfig,
+    ParkedWorldConfig,
+    SumoWorldConfig,
+    TrackWorldConfig,
+)
 from agents.worlds import build_world as build_agents_world
+from agents.worlds.sumo_world import SumoError, load_libsumo, sumo_binary
 from cosim.config.mobility_section import MobilitySection
 from cosim.errors import Problem
 
@@ -43,7 +50,22 @@ LOG_KEYS = {
     "smoothing_s": "mobility.derive.smoothing_s",
 }
 
-WorldConfig = TrackWorldConfig | ParkedWorldConfig | LogWorldConfig
+WorldConfig = TrackWorldConfig | ParkedWorldConfig | LogWorldConfig | SumoWorldConfig
+
+
+def sumo_config(mobility: MobilitySection, seed: int = 0) -> SumoWorldConfig:
+    """The SUMO world of a ``kind = "sumo"`` table (``seed``: SUMO's ``--seed``)."""
+    s = mobility.sumo
+    return SumoWorldConfig(
+        route_file=Path(s.route_file),
+        net_file=Path(s.net_file) if s.net_file else None,
+        nodes_file=Path(s.nodes_file) if s.nodes_file else None,
+        edges_file=Path(s.edges_file) if s.edges_file else None,
+        step_length_s=s.step_length_s,
+        seed=seed,
+        max_vehicles=s.max_vehicles,
+        wheelbase_m=mobility.derive.wheelbase_m,
+    )
 
 
 def log_config(mobility: MobilitySection) -> LogWorldConfig:
@@ -69,6 +91,8 @@ def world_config(mobility: MobilitySection) -> WorldConfig:
     """
     if mobility.kind in ("trace", "one"):
         return log_config(mobility)
+    if mobility.kind == "sumo":
+        return sumo_config(mobility)
     if mobility.kind == "parked":
         p = mobility.parked
         return ParkedWorldConfig(
@@ -115,6 +139,8 @@ def mobility_problems(mobility: MobilitySection) -> list[Problem]:
     """
     if mobility.kind in ("trace", "one"):
         return log_problems(mobility)
+    if mobility.kind == "sumo":
+        return sumo_problems(mobility)
     keys = PARKED_KEYS if mobility.kind == "parked" else TRACK_KEYS
     try:
         build_agents_world(world_config(mobility))  # some checks need the built track
@@ -136,6 +162,26 @@ def log_problems(mobility: MobilitySection) -> list[Problem]:
     except VehicleConfigError as exc:
         return [Problem(dotted_key(key, LOG_KEYS), msg) for key, msg in exc.problems]
     return []
+
+
+def sumo_problems(mobility: MobilitySection) -> list[Problem]:
+    """SUMO installed, and the motion step a divisor of SUMO's step (SUMO is not started)."""
+    problems = []
+    try:
+        load_libsumo()
+        sumo_binary("sumo")
+    except SumoError as exc:
+        problems.append(Problem("mobility.kind", exc.problems[0][1]))
+    ratio = mobility.sumo.step_length_s / mobility.motion_step_s
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        problems.append(
+            Problem(
+                "mobility.motion_step_s",
+                f"expected a divisor of mobility.sumo.step_length_s "
+                f"{mobility.sumo.step_length_s} s, got {mobility.motion_step_s} s",
+            )
+        )
+    return problems
 
 
 def dotted_key(agents_key: str, keys: dict[str, str]) -> str:

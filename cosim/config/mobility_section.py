@@ -104,6 +104,30 @@ class OneSection:
 
 
 @dataclass(frozen=True)
+class SumoSection:
+    """``[mobility.sumo]``: live SUMO traffic through libsumo (``pip install -e ".[sumo]"``)."""
+
+    route_file: str = field(
+        default="", metadata=meta("sumo: routes and flows .rou.xml (relative to this file)")
+    )
+    net_file: str = field(
+        default="", metadata=meta("sumo: a .net.xml; empty = netconvert nodes_file + edges_file")
+    )
+    nodes_file: str = field(
+        default="", metadata=meta("sumo: plain node XML for netconvert (relative to this file)")
+    )
+    edges_file: str = field(
+        default="", metadata=meta("sumo: plain edge XML for netconvert (relative to this file)")
+    )
+    step_length_s: float = field(
+        default=0.1, metadata=meta("sumo: SUMO's step (s); states are held between steps", gt=0.0)
+    )
+    max_vehicles: int = field(
+        default=100, metadata=meta("sumo: radio slots, the most vehicles present at once", min=1)
+    )
+
+
+@dataclass(frozen=True)
 class DeriveSection:
     """``[mobility.derive]``: sensor channels derived from logged positions."""
 
@@ -140,6 +164,7 @@ class MobilitySection:
     parked: ParkedSection = field(default_factory=ParkedSection)
     trace: TraceSection = field(default_factory=TraceSection)
     one: OneSection = field(default_factory=OneSection)
+    sumo: SumoSection = field(default_factory=SumoSection)
     derive: DeriveSection = field(default_factory=DeriveSection)
     record_motion: bool = field(
         default=False,
@@ -163,10 +188,40 @@ def resolve_mobility(
             problems.append(Problem(key, f"missing: kind = {section.kind!r} needs a file"))
         elif not Path(path).is_file():
             problems.append(Problem(key, f"file not found: {path}"))
+    sumo = section.sumo
+    sumo_paths = {
+        key: str((base_dir / getattr(sumo, key)).resolve()) if getattr(sumo, key) else ""
+        for key in ("route_file", "net_file", "nodes_file", "edges_file")
+    }
+    if section.kind == "sumo":
+        needed = ["route_file", "net_file"] if sumo.net_file else ["route_file"]
+        if not sumo.net_file:
+            needed += ["nodes_file", "edges_file"] if sumo.nodes_file or sumo.edges_file else []
+            if not (sumo.nodes_file or sumo.edges_file):
+                problems.append(
+                    Problem(
+                        "mobility.sumo.net_file",
+                        "missing: give net_file, or nodes_file and edges_file for netconvert",
+                    )
+                )
+        for key in needed:
+            if not sumo_paths[key]:
+                problems.append(Problem(f"mobility.sumo.{key}", "missing: kind = 'sumo' needs it"))
+            elif not Path(sumo_paths[key]).is_file():
+                problems.append(
+                    Problem(f"mobility.sumo.{key}", f"file not found: {sumo_paths[key]}")
+                )
     return dataclasses.replace(
         section,
         trace=dataclasses.replace(section.trace, path=trace_path),
         one=dataclasses.replace(section.one, path=one_path),
+        sumo=dataclasses.replace(
+            sumo,
+            route_file=sumo_paths["route_file"],
+            net_file=sumo_paths["net_file"],
+            nodes_file=sumo_paths["nodes_file"],
+            edges_file=sumo_paths["edges_file"],
+        ),
     )
 
 
@@ -176,4 +231,8 @@ def input_files(section: MobilitySection) -> tuple[Path, ...]:
         return (Path(section.trace.path),)
     if section.kind == "one":
         return (Path(section.one.path),)
+    if section.kind == "sumo":
+        s = section.sumo
+        files = (s.route_file, s.net_file, s.nodes_file, s.edges_file)
+        return tuple(Path(f) for f in files if f)
     return ()

@@ -115,6 +115,7 @@ class Simulation:
         self._sample_subscribers: list[SampleSubscriber] = []
         self._tick_subscribers: list[TickSubscriber] = []
         self._population_subscribers: list[PopulationSubscriber] = []
+        self._keyed_by = list(self.names)  # the id each slot's per-vehicle streams are keyed by
         self.active: BoolArray = np.ones(n, dtype=np.bool_)
         """Which stations exist now (all, unless the world is a ChangingPopulation)."""
         self.stations: list[Sender] = (
@@ -238,9 +239,24 @@ class Simulation:
         entered = tuple(np.flatnonzero(active & ~self.active).tolist())
         left = tuple(np.flatnonzero(~active & self.active).tolist())
         self.active = active
+        if entered:
+            self._rekey(entered)
         now = self.env.now
         for subscriber in self._population_subscribers:
             subscriber(active, entered, left, now)
+
+    def _rekey(self, slots: tuple[int, ...]) -> None:
+        """Key the sensor noise and MAC backoff of reused slots by their new vehicles' ids."""
+        names = self.world.names
+        for i in slots:
+            vehicle_id = names[i]
+            if vehicle_id == self._keyed_by[i]:
+                continue
+            self._keyed_by[i] = vehicle_id
+            self.sensors[i].rekey(self.streams.generator(Purpose.SENSOR, vehicle_id))
+            station = self.stations[i]
+            if isinstance(station, Station):
+                station.rekey(self.streams.generator(Purpose.MAC_BACKOFF, vehicle_id))
 
     def _motion(self, dt_s: float) -> Any:
         step = 0

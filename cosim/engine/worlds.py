@@ -2,17 +2,35 @@
 
 from __future__ import annotations
 
-from agents.worlds import LogWorldConfig, ParkedWorldConfig
+import dataclasses
+
+from agents.worlds import LogWorldConfig, ParkedWorldConfig, SumoWorldConfig
 from agents.worlds import build_world as build_agents_world
-from agents.worlds.base import World
+from agents.worlds.base import Closable, World
 from agents.worlds.names import default_names
 from cosim.config.mobility_checks import world_config
 from cosim.config.scenario import Scenario
+from cosim.engine.seeds import Purpose, Streams
+
+
+def sumo_seed(scenario: Scenario) -> int:
+    """SUMO's ``--seed``: 31 bits of the scenario's ``(MOTION, "sumo")`` stream."""
+    state = Streams(scenario.scenario.seed).sequence(Purpose.MOTION, "sumo").generate_state(1)
+    return int(state[0]) & 0x7FFF_FFFF
 
 
 def build_world(scenario: Scenario) -> World:
     """The world of ``scenario`` (motion is deterministic; sensor noise lives in the sensors)."""
-    return build_agents_world(world_config(scenario.mobility))
+    config = world_config(scenario.mobility)
+    if isinstance(config, SumoWorldConfig):
+        config = dataclasses.replace(config, seed=sumo_seed(scenario))
+    return build_agents_world(config)
+
+
+def close_world(world: World) -> None:
+    """Release what a world holds outside Python (SUMO's simulation); others need nothing."""
+    if isinstance(world, Closable):
+        world.close()
 
 
 def vehicle_names(scenario: Scenario) -> tuple[str, ...]:
@@ -22,4 +40,6 @@ def vehicle_names(scenario: Scenario) -> tuple[str, ...]:
         return tuple(log.name for log in config.read())
     if isinstance(config, ParkedWorldConfig):
         return config.names or default_names(config.count)
+    if isinstance(config, SumoWorldConfig):
+        return tuple(f"slot{i}" for i in range(config.max_vehicles))
     return config.names or default_names(config.n_vehicles)

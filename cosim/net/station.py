@@ -108,6 +108,10 @@ class Station:
         """Backoff slots still to count (as of the last freeze or countdown start)."""
         return self._remaining
 
+    def rekey(self, rng: np.random.Generator) -> None:
+        """Draw backoffs from ``rng`` from now on (a new vehicle took this station's slot)."""
+        self.rng = rng
+
     def send(
         self,
         size_bytes: int,

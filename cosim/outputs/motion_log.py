@@ -99,6 +99,7 @@ class PopulationHistory:
     def __init__(self, sim: Simulation) -> None:
         self._times = [sim.env.now]
         self._counts = [int(np.count_nonzero(sim.active))]
+        self._masks = [sim.active.copy()]
         sim.subscribe_population(self._changed)
 
     def _changed(
@@ -110,8 +111,19 @@ class PopulationHistory:
     ) -> None:
         self._times.append(now_s)
         self._counts.append(int(np.count_nonzero(active)))
+        self._masks.append(active.copy())
+
+    def _at(self, times_s: NDArray[np.float64]) -> NDArray[np.intp]:
+        k = np.searchsorted(np.asarray(self._times), np.asarray(times_s), side="right") - 1
+        return np.maximum(k, 0)
+
+    def present(
+        self, times_s: NDArray[np.float64], stations: NDArray[np.int_]
+    ) -> NDArray[np.bool_]:
+        """Whether ``stations[k]`` existed at ``times_s[k]`` (shapes (R,))."""
+        masks = np.stack(self._masks)
+        return masks[self._at(times_s), np.asarray(stations, dtype=np.intp)]
 
     def count_at(self, times_s: NDArray[np.float64]) -> NDArray[np.int64]:
         """Vehicles present at each of ``times_s`` (the latest change at or before it)."""
-        k = np.searchsorted(np.asarray(self._times), np.asarray(times_s), side="right") - 1
-        return np.asarray(self._counts, dtype=np.int64)[np.maximum(k, 0)]
+        return np.asarray(self._counts, dtype=np.int64)[self._at(times_s)]

@@ -59,6 +59,7 @@ def one_report(
     frames: Mapping[str, NDArray[Any]],
     receptions: Mapping[str, NDArray[Any]],
     present_at_creation: NDArray[np.int64],
+    receiver_present: NDArray[np.bool_] | None = None,
 ) -> str:
     """The report text.
 
@@ -73,6 +74,9 @@ def one_report(
         The reception table (``cause``, ``created_s``, ``rx_time_s`` per (frame, receiver)).
     present_at_creation : ndarray of int, shape (F,)
         Vehicles present when each frame was created (its sender included).
+    receiver_present : ndarray of bool, shape (R,), optional
+        Whether each reception row's receiver existed when the frame arrived; rows where it did
+        not are never deliveries (default: all existed).
     """
     intended = np.maximum(np.asarray(present_at_creation, dtype=np.int64) - 1, 0)
     dropped_frame = np.asarray(frames["cause"]) == LossCause.QUEUE_FULL.value
@@ -82,6 +86,8 @@ def one_report(
     cause = np.asarray(receptions["cause"])
     rx = np.asarray(receptions["rx_time_s"], dtype=float)
     decoded = (cause == LossCause.NONE.value) & ~np.isnan(rx)
+    if receiver_present is not None:
+        decoded &= np.asarray(receiver_present, dtype=np.bool_)
     delivered = int(np.count_nonzero(decoded))
     latencies = np.sort(rx[decoded] - np.asarray(receptions["created_s"], dtype=float)[decoded])
     lines = [

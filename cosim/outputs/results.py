@@ -103,17 +103,26 @@ def write_world_outputs(done: CompletedRun, out_dir: Path) -> None:
     """``one_report.txt`` and, when recorded, ``motion.csv``."""
     sim = done.sim
     frames = sim.log.frames()
+    receptions = sim.log.receptions()
+    history = done.population
     present = (
-        done.population.count_at(frames["created_s"])
-        if done.population is not None
+        history.count_at(frames["created_s"])
+        if history is not None
         else np.full(frames["created_s"].size, len(sim.names), dtype=np.int64)
+    )
+    arrived = np.where(
+        np.isnan(receptions["rx_time_s"]), receptions["created_s"], receptions["rx_time_s"]
+    )
+    receiver_present = (
+        history.present(arrived, receptions["receiver"]) if history is not None else None
     )
     text = one_report(
         sim.scenario.name,
         sim.scenario.scenario.duration_s,
         frames,
-        sim.log.receptions(),
+        receptions,
         present,
+        receiver_present,
     )
     atomic_write_text(out_dir / REPORT_FILE, text)
     if done.motion is not None:
