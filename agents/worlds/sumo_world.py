@@ -196,8 +196,6 @@ class SumoWorld:
             str(config.seed),
             "--no-step-log",
             "true",
-            "--begin",
-            "0",
             *config.extra_args,
         ]
         try:

@@ -25,9 +25,14 @@ def test_scenario_runs_shortened(path: Path, tmp_path: Path, model_cache: str) -
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary == result.summary
     n = len(summary["vehicles"])
-    assert len(summary["links"]) == n * (n - 1)
-    for count in summary["samples_per_vehicle"].values():
-        assert count == pytest.approx(15 * scenario.traffic.sample_rate_hz, abs=1)
+    expected = 15 * scenario.traffic.sample_rate_hz
+    if scenario.mobility.kind == "sumo":  # slots: vehicles come and go
+        assert 0 < len(summary["links"]) <= n * (n - 1)
+        assert 0 < max(summary["samples_per_vehicle"].values()) <= expected + 1
+    else:
+        assert len(summary["links"]) == n * (n - 1)
+        for count in summary["samples_per_vehicle"].values():
+            assert count == pytest.approx(expected, abs=1)
     for link in summary["links"]:
         assert 0 <= link["packet_loss_ratio"] <= 1
         assert link["frames_received"] <= link["frames_sent"]
