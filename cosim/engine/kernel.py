@@ -17,6 +17,7 @@ whether or when a frame arrives.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
@@ -141,13 +142,8 @@ class Simulation:
         if self._population is not None:
             self.active = np.array(self._population.active(), dtype=np.bool_)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
-        for i in range(n):
-            phase_s = float(
-                self.streams.generator(Purpose.SAMPLING_PHASE, self.names[i]).uniform(
-                    0, self.period_s
-                )
-            )
-            self.env.process(self._sampling(i, phase_s))
+        self._phase_s = [self._sampling_phase_s(name) for name in self.names]
+        self._samplers = [self.env.process(self._sampling(i)) for i in range(n)]
         self.content_policy: ContentPolicy = (
             content_policy if content_policy is not None else ObservationFrames()
         )
@@ -246,7 +242,7 @@ class Simulation:
             subscriber(active, entered, left, now)
 
     def _rekey(self, slots: tuple[int, ...]) -> None:
-        """Key the sensor noise and MAC backoff of reused slots by their new vehicles' ids."""
+        """Key the sensor noise, sampling phase and MAC backoff of reused slots by new ids."""
         names = self.world.names
         for i in slots:
             vehicle_id = names[i]
@@ -254,6 +250,8 @@ class Simulation:
                 continue
             self._keyed_by[i] = vehicle_id
             self.sensors[i].rekey(self.streams.generator(Purpose.SENSOR, vehicle_id))
+            self._phase_s[i] = self._sampling_phase_s(vehicle_id)
+            self._samplers[i].interrupt()
             station = self.stations[i]
             if isinstance(station, Station):
                 station.rekey(self.streams.generator(Purpose.MAC_BACKOFF, vehicle_id))
@@ -271,12 +269,27 @@ class Simulation:
             for subscriber in self._tick_subscribers:
                 subscriber(self.env.now)
 
-    def _sampling(self, vehicle: int, phase_s: float) -> Any:
+    def _sampling_phase_s(self, vehicle_id: str) -> float:
+        """The random phase (s) of a vehicle's sampling clock, from its own stream."""
+        rng = self.streams.generator(Purpose.SAMPLING_PHASE, vehicle_id)
+        return float(rng.uniform(0, self.period_s))
+
+    def _sampling(self, vehicle: int) -> Any:
+        """Sample ``vehicle`` at ``phase + k·period``, k = 0, 1, ... (k is the sample index).
+
+        A slot re-keyed for a new vehicle is interrupted and resumes on the new vehicle's
+        phase, at the first instant of its grid not before now.
+        """
         sensor = self.sensors[vehicle]
         k = 0
         while True:
-            due_s = phase_s + k * self.period_s
-            yield self.env.timeout(max(0.0, due_s - self.env.now))
+            due_s = self._phase_s[vehicle] + k * self.period_s
+            try:
+                yield self.env.timeout(max(0.0, due_s - self.env.now))
+            except simpy.Interrupt:
+                late_s = self.env.now - self._phase_s[vehicle]
+                k = max(0, math.ceil(late_s / self.period_s - 1e-9))
+                continue
             k += 1
             if not self.active[vehicle]:
                 continue

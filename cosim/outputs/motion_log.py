@@ -46,6 +46,7 @@ class MotionRecorder:
         self._rows: list[NDArray[np.float64]] = []
         self._labels: list[NDArray[np.bool_]] = []
         self._active: list[NDArray[np.bool_]] = []
+        self._names: list[tuple[str, ...]] = []  # a slot's vehicle may change (SUMO)
         self._record(sim.env.now)
         sim.subscribe_ticks(self._record)
 
@@ -76,11 +77,13 @@ class MotionRecorder:
         )
         self._labels.append(np.array(s.abnormal, dtype=np.bool_))
         self._active.append(self._sim.active.copy())
+        self._names.append(tuple(self._sim.world.names))
 
     def write(self, path: Path) -> None:
-        """Write ``motion.csv`` (rows by time, then station order; present vehicles only)."""
-        names = self._sim.names
-        n = len(names)
+        """Write ``motion.csv`` (rows by time, then station order; present vehicles only).
+
+        The ``vehicle`` column is the id the slot held at that instant.
+        """
         if not self._times:
             return
         table = np.stack(self._rows)  # (T, 7, N)
@@ -89,7 +92,7 @@ class MotionRecorder:
         times = np.asarray(self._times)[t_idx]
         columns = {name: table[t_idx, k, v_idx] for k, name in enumerate(MOTION_COLUMNS)}
         labels = np.stack(self._labels)[t_idx, v_idx]
-        vehicles = [names[i] for i in v_idx.tolist()] if n else []
+        vehicles = [self._names[t][i] for t, i in zip(t_idx.tolist(), v_idx.tolist(), strict=True)]
         write_trace_csv(path, times, vehicles, columns, labels)
 
 

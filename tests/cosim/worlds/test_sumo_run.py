@@ -10,8 +10,10 @@ import pytest
 from cosim.cli import main
 from cosim.config.scenario import Scenario, validate_table
 from cosim.engine.kernel import Simulation
+from cosim.engine.records import Sample
 from cosim.engine.seeds import Purpose
 from cosim.engine.worlds import close_world, sumo_seed
+from cosim.outputs.motion_log import MotionRecorder
 
 NODES = """<nodes><node id="a" x="0" y="0"/><node id="b" x="600" y="0"/></nodes>"""
 EDGES = """<edges><edge id="ab" from="a" to="b" numLanes="2" speed="30"/></edges>"""
@@ -161,3 +163,44 @@ def test_sumo_not_installed(
     assert main(["validate", str(path)]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line == f'error: {path}: mobility.kind: SUMO is not installed: pip install -e ".[sumo]"'
+
+
+def collect_samples(sim: Simulation) -> dict[str, list[tuple[float, ...]]]:
+    """Every sample by the id of the vehicle that held its slot then: (time, k, x, y, s, p)."""
+    out: dict[str, list[tuple[float, ...]]] = {}
+
+    def on_sample(sample: Sample) -> None:
+        vid = sim.world.names[sample.vehicle]
+        out.setdefault(vid, []).append((sample.time_s, sample.index, *sample.observation.tolist()))
+
+    sim.subscribe_samples(on_sample)
+    return out
+
+
+def test_same_vehicles_replayed_from_the_sumo_run_sample_identically(tmp_path: Path) -> None:
+    """Streams keyed by SUMO id: a vehicle's samples do not depend on the slot it got.
+
+    The SUMO run (16 slots, reused) is recorded at the motion step and replayed as a trace (one
+    station per vehicle, in order of appearance): every vehicle's sampling instants, sample
+    indices and noisy observations are identical.
+    """
+    sim = Simulation(scenario(tmp_path))
+    recorder = MotionRecorder(sim)
+    original = collect_samples(sim)
+    try:
+        sim.run()
+    finally:
+        close_world(sim.world)
+    recorder.write(tmp_path / "motion.csv")
+    table = {
+        "scenario": {"seed": 4, "duration_s": 35.0},
+        "mobility": {"kind": "trace", "motion_step_s": 0.1, "trace": {"path": "motion.csv"}},
+    }
+    replay = Simulation(validate_table(table, "replay", base_dir=tmp_path))
+    replayed = collect_samples(replay)
+    replay.run()
+    assert len(replay.names) > 16  # more vehicles than SUMO's slots: slots were reused
+    assert original.keys() == replayed.keys()
+    assert sum(len(v) for v in original.values()) > 2000
+    for vid, rows in original.items():
+        assert rows == replayed[vid], vid
