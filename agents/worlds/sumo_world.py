@@ -30,7 +30,6 @@ import contextlib
 import heapq
 import io
 import logging
-import math
 import shutil
 import subprocess
 import tempfile
@@ -40,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.derived_sensing import steering_from_curvature_rad
 from agents.vehicle import FloatArray, VehicleConfigError, VehicleSpec, VehicleState, VehicleStates
 
 logger = logging.getLogger(__name__)
@@ -237,47 +237,56 @@ class SumoWorld:
             slot = self._slot_of.pop(vid)
             self._active[slot] = False
             heapq.heappush(self._free, slot)
-        tc = sumo.constants
-        dt = self.config.step_length_s
-        for vid, values in results.items():
-            known = self._slot_of.get(vid)
-            new = known is None
-            if known is not None:
-                slot = known
-            else:
-                if not self._free:
-                    raise SumoError(
-                        "mobility.sumo.max_vehicles",
-                        f"more than {self.config.max_vehicles} vehicles at once at "
-                        f"t = {self._label_s:.1f} s: raise mobility.sumo.max_vehicles",
-                    )
-                slot = heapq.heappop(self._free)
-                self._slot_of[vid] = slot
-                self._ids[slot] = vid
-                self._active[slot] = True
-            fx, fy = values[tc.VAR_POSITION]
-            heading = math.pi / 2 - math.radians(values[tc.VAR_ANGLE])
-            heading = math.atan2(math.sin(heading), math.cos(heading))
-            half = 0.5 * values[tc.VAR_LENGTH]
-            speed = values[tc.VAR_SPEED]
-            row = self._table[slot]
-            steering = 0.0
-            if not new and speed > MOVING_MPS:
-                # curvature = heading change per metre; the bicycle model's inverse (scalar
-                # form of agents.derived_sensing.steering_from_curvature_rad)
-                turn = math.remainder(heading - row[2], 2 * math.pi)
-                half_wb = 0.5 * self.config.wheelbase_m * turn / (speed * dt)
-                steering = math.atan(2.0 * math.tan(math.asin(max(-1.0, min(1.0, half_wb)))))
-            row[:] = (
-                fx - half * math.cos(heading),
-                fy - half * math.sin(heading),
-                heading,
-                speed,
-                values[tc.VAR_ACCELERATION],
-                steering,
-            )
+        if results:
+            self._store(results)
         self.names = tuple(self._ids)
         self._states = None
+
+    def _slot_for(self, vid: str) -> int:
+        """The slot of a vehicle SUMO has just inserted (the lowest free one)."""
+        if not self._free:
+            raise SumoError(
+                "mobility.sumo.max_vehicles",
+                f"more than {self.config.max_vehicles} vehicles at once at "
+                f"t = {self._label_s:.1f} s: raise mobility.sumo.max_vehicles",
+            )
+        slot = heapq.heappop(self._free)
+        self._slot_of[vid] = slot
+        self._ids[slot] = vid
+        self._active[slot] = True
+        return slot
+
+    def _store(self, results: dict[str, dict[int, Any]]) -> None:
+        """Convert one step's subscription results into the slots' rows (vectorised)."""
+        tc = self._sumo.constants
+        slot_of = self._slot_of
+        known = [slot_of.get(vid, -1) for vid in results]
+        new = np.array([k < 0 for k in known])
+        slots = np.array(
+            [k if k >= 0 else self._slot_for(vid) for vid, k in zip(results, known, strict=True)]
+        )
+        values = list(results.values())
+        front = np.array([v[tc.VAR_POSITION] for v in values], dtype=np.float64)
+        angle_deg = np.array([v[tc.VAR_ANGLE] for v in values], dtype=np.float64)
+        half = 0.5 * np.array([v[tc.VAR_LENGTH] for v in values], dtype=np.float64)
+        speed = np.array([v[tc.VAR_SPEED] for v in values], dtype=np.float64)
+        accel = np.array([v[tc.VAR_ACCELERATION] for v in values], dtype=np.float64)
+        h = np.pi / 2 - np.radians(angle_deg)
+        cos_h, sin_h = np.cos(h), np.sin(h)
+        heading = np.arctan2(sin_h, cos_h)
+        table = self._table
+        # steering: heading change per metre (curvature) through the bicycle model
+        turn = np.remainder(heading - table[slots, 2] + np.pi, 2 * np.pi) - np.pi
+        moving = ~new & (speed > MOVING_MPS)
+        curvature = np.where(
+            moving, turn / (np.maximum(speed, MOVING_MPS) * self.config.step_length_s), 0.0
+        )
+        table[slots, 0] = front[:, 0] - half * cos_h
+        table[slots, 1] = front[:, 1] - half * sin_h
+        table[slots, 2] = heading
+        table[slots, 3] = speed
+        table[slots, 4] = accel
+        table[slots, 5] = steering_from_curvature_rad(curvature, self.config.wheelbase_m)
 
     def step(self, dt_s: float) -> None:
         """Advance the clock by ``dt_s`` (s); SUMO steps each time its next label is reached."""
