@@ -31,7 +31,7 @@ from agents.worlds.sumo_world import SumoWorld, SumoWorldConfig, build_network
 from agents.worlds.trace_csv import read_trace_csv, write_trace_csv
 from cosim.config.scenario import validate_table
 from cosim.engine.kernel import Simulation
-from cosim.engine.worlds import close_world
+from cosim.engine.worlds import close_world, sumo_seed
 
 NODES = '<nodes><node id="w" x="0" y="0"/><node id="e" x="5000" y="0"/></nodes>'
 EDGES = '<edges><edge id="hw" from="w" to="e" numLanes="4" speed="33.33"/></edges>'
@@ -57,10 +57,33 @@ def write_inputs(tmp: Path) -> dict[str, Path]:
     return files
 
 
+def scenario_table(files: dict[str, Path], trace: Path | None, seconds: float) -> dict:
+    """The whole run's scenario: SUMO, or (``trace``) the same vehicles replayed."""
+    mobility: dict = {
+        "kind": "sumo",
+        "motion_step_s": STEP_S,
+        "sumo": {
+            "net_file": str(files["net"]),
+            "route_file": str(files["routes"]),
+            "max_vehicles": SLOTS,
+        },
+    }
+    if trace is not None:
+        mobility = {"kind": "trace", "motion_step_s": STEP_S, "trace": {"path": str(trace)}}
+    return {
+        "scenario": {"seed": 1, "duration_s": seconds},
+        "radio": {"data_rate_mbps": 6},
+        "channel": {"path_loss": "friis", "fading": "rician", "k_factor": 3.0},
+        "mobility": mobility,
+    }
+
+
 def mobility_alone(files: dict[str, Path], seconds: float, trace: Path) -> dict[str, float]:
+    # the seed the whole SUMO run below gets, so that the trace holds the same vehicles
+    seed = sumo_seed(validate_table(scenario_table(files, None, seconds), "sumo"))
     world = SumoWorld(
         SumoWorldConfig(
-            route_file=files["routes"], net_file=files["net"], seed=1, max_vehicles=SLOTS
+            route_file=files["routes"], net_file=files["net"], seed=seed, max_vehicles=SLOTS
         )
     )
     steps = round(seconds / STEP_S)
@@ -118,26 +141,9 @@ def mobility_alone(files: dict[str, Path], seconds: float, trace: Path) -> dict[
 
 
 def whole_run(files: dict[str, Path], trace: Path, seconds: float) -> dict[str, float]:
-    common = {
-        "scenario": {"seed": 1, "duration_s": seconds},
-        "radio": {"data_rate_mbps": 6},
-        "channel": {"path_loss": "friis", "fading": "rician", "k_factor": 3.0},
-    }
-    sumo = {
-        "kind": "sumo",
-        "motion_step_s": STEP_S,
-        "sumo": {
-            "net_file": str(files["net"]),
-            "route_file": str(files["routes"]),
-            "max_vehicles": SLOTS,
-        },
-    }
     out: dict[str, float] = {}
-    for label, mobility in (
-        ("sumo", sumo),
-        ("trace", {"kind": "trace", "motion_step_s": STEP_S, "trace": {"path": str(trace)}}),
-    ):
-        scenario = validate_table({**common, "mobility": mobility}, label)
+    for label, replayed in (("sumo", None), ("trace", trace)):
+        scenario = validate_table(scenario_table(files, replayed, seconds), label)
         start = time.perf_counter()
         sim = Simulation(scenario)
         built = time.perf_counter()
@@ -148,6 +154,7 @@ def whole_run(files: dict[str, Path], trace: Path, seconds: float) -> dict[str, 
         out[f"{label}_build_s"] = built - start
         out[f"{label}_wall_s"] = time.perf_counter() - built
         out[f"{label}_frames"] = float(sim.log.frames()["frame_id"].size)
+        out[f"{label}_receptions"] = float(sim.log.receptions()["frame_id"].size)
         out[f"{label}_stations"] = float(len(sim.names))
     return out
 
@@ -184,10 +191,11 @@ def main() -> None:
         f"| {mob['trace_ms_per_sim_s']:.1f} |",
         "",
         f"| whole run ({args.run_seconds:g} s simulated, EDCA, awareness off) | stations "
-        "| frames | build s | run wall s | run wall s per simulated s |",
-        "|---|---|---|---|---|---|",
+        "| frames | reception rows | build s | run wall s | run wall s per simulated s |",
+        "|---|---|---|---|---|---|---|",
         *(
             f"| {name} | {runs[key + '_stations']:.0f} | {runs[key + '_frames']:.0f} "
+            f"| {runs[key + '_receptions']:.0f} "
             f"| {runs[key + '_build_s']:.2f} | {runs[key + '_wall_s']:.1f} "
             f"| {runs[key + '_wall_s'] / args.run_seconds:.2f} |"
             for name, key in (("SUMO", "sumo"), ("trace replay", "trace"))
