@@ -78,3 +78,48 @@ def test_a_run_writes_it_beside_summary(tmp_path: Path) -> None:
     assert float(report["delivery_prob"]) == pytest.approx(
         int(report["delivered"]) / int(report["created"]), abs=5e-5
     )
+
+
+def test_delivered_counts_only_receivers_that_exist(tmp_path: Path) -> None:
+    from agents.worlds.trace_csv import write_trace_csv
+    from cosim.engine.kernel import Simulation
+    from cosim.outputs.motion_log import PopulationHistory
+
+    t = np.arange(0.0, 10.0 + 1e-9, 0.5)
+    late = t[(t >= 3.0) & (t <= 6.0)]
+    write_trace_csv(
+        tmp_path / "log.csv",
+        np.concatenate([t, late, t]),
+        ["a"] * t.size + ["late"] * late.size + ["b"] * t.size,
+        {
+            "x_m": np.concatenate([t, late, t]),
+            "y_m": np.concatenate(
+                [np.zeros(t.size), np.full(late.size, 4.0), np.full(t.size, 8.0)]
+            ),
+        },
+    )
+    table = {
+        "scenario": {"seed": 9, "duration_s": 10.0},
+        "mobility": {"kind": "trace", "trace": {"path": "log.csv"}},
+    }
+    sim = Simulation(validate_table(table, "t", base_dir=tmp_path))
+    history = PopulationHistory(sim)
+    delivered: list[int] = []
+    sim.subscribe_deliveries(lambda frame, receiver, rx_time_s: delivered.append(receiver))
+    sim.run()
+    frames, rx = sim.log.frames(), sim.log.receptions()
+    arrived = np.where(np.isnan(rx["rx_time_s"]), rx["created_s"], rx["rx_time_s"])
+    text = one_report(
+        "t",
+        10.0,
+        frames,
+        rx,
+        history.count_at(frames["created_s"]),
+        history.present(arrived, rx["receiver"]),
+    )
+    report = parse_report(text)
+    # what the kernel handed to its delivery subscribers: decoded and the receiver present
+    assert int(report["delivered"]) == len(delivered)
+    # at 10 Hz: a and b send 100 frames each to 1 receiver, plus 1 more receiver for the 30
+    # frames while "late" is there; late sends 30 frames to 2: 2·(100 + 30) + 60 = 320
+    assert int(report["created"]) == pytest.approx(320, abs=6)
