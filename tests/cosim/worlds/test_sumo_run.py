@@ -204,3 +204,27 @@ def test_same_vehicles_replayed_from_the_sumo_run_sample_identically(tmp_path: P
     assert sum(len(v) for v in original.values()) > 2000
     for vid, rows in original.items():
         assert rows == replayed[vid], vid
+
+
+def test_entering_vehicles_get_fresh_streams_keyed_by_their_id(tmp_path: Path) -> None:
+    sim = Simulation(scenario(tmp_path))
+    checked: list[str] = []
+
+    def on_population(
+        active: np.ndarray, entered: tuple[int, ...], left: tuple[int, ...], now: float
+    ) -> None:
+        for i in entered:
+            vid = sim.world.names[i]
+            station = sim.stations[i]
+            fresh = sim.streams.generator(Purpose.MAC_BACKOFF, vid).bit_generator.state
+            assert station.rng.bit_generator.state == fresh  # type: ignore[attr-defined]
+            noise = sim.streams.generator(Purpose.SENSOR, vid).bit_generator.state
+            assert sim.sensors[i].rng.bit_generator.state == noise
+            checked.append(vid)
+
+    sim.subscribe_population(on_population)
+    try:
+        sim.run()
+    finally:
+        close_world(sim.world)
+    assert len(checked) > 16  # more entries than slots: reused slots included
