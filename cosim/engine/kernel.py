@@ -17,7 +17,6 @@ whether or when a frame arrives.
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
@@ -142,8 +141,13 @@ class Simulation:
         )
         if self._population is not None:
             self.active = np.array(self._population.active(), dtype=np.bool_)
+            if not radio.ideal:
+                self.medium.set_active(self.active)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
-        self._phase_s = [self._sampling_phase_s(name) for name in self.names]
+        self.jitter_s = scenario.traffic.jitter_s
+        # a vehicle's timing stream gives its phase, then its beacons' jitter
+        self._timing = [self.streams.generator(Purpose.SAMPLING_PHASE, name) for name in self.names]
+        self._phase_s = [float(t.uniform(0, self.period_s)) for t in self._timing]
         self._samplers = [self.env.process(self._sampling(i)) for i in range(n)]
         self.content_policy: ContentPolicy = (
             content_policy if content_policy is not None else ObservationFrames()
@@ -181,7 +185,11 @@ class Simulation:
             tx_power_dbm=np.full(n, radio.tx_power_dbm),
             link_rngs=link_rngs,
             decision_rngs=self.streams.generators(Purpose.RX_DECISION, self.names),
+            cca_threshold_dbm=radio.cca_threshold_dbm,
             ed_threshold_dbm=radio.ed_threshold_dbm,
+            cca_time_s=radio.cca_time_s,
+            rx_tx_turnaround_s=radio.rx_tx_turnaround_s,
+            frame_capture_db=radio.frame_capture_db,
             cutoff_dbm=radio.cutoff_dbm,
             subscribers=self.frame_subscribers,
             on_deliver=self._deliver,
@@ -256,6 +264,8 @@ class Simulation:
         entered = tuple(np.flatnonzero(active & ~self.active).tolist())
         left = tuple(np.flatnonzero(~active & self.active).tolist())
         self.active = active
+        if isinstance(getattr(self, "medium", None), Medium):
+            self.medium.set_active(active)
         if entered:
             self._rekey(entered)
         now = self.env.now
@@ -271,7 +281,8 @@ class Simulation:
                 continue
             self._keyed_by[i] = vehicle_id
             self.sensors[i].rekey(self.streams.generator(Purpose.SENSOR, vehicle_id))
-            self._phase_s[i] = self._sampling_phase_s(vehicle_id)
+            self._timing[i] = self.streams.generator(Purpose.SAMPLING_PHASE, vehicle_id)
+            self._phase_s[i] = float(self._timing[i].uniform(0, self.period_s))
             self._samplers[i].interrupt()
             station = self.stations[i]
             if isinstance(station, Station):
@@ -290,26 +301,31 @@ class Simulation:
             for subscriber in self._tick_subscribers:
                 subscriber(self.env.now)
 
-    def _sampling_phase_s(self, vehicle_id: str) -> float:
-        """The random phase (s) of a vehicle's sampling clock, from its own stream."""
-        rng = self.streams.generator(Purpose.SAMPLING_PHASE, vehicle_id)
-        return float(rng.uniform(0, self.period_s))
-
     def _sampling(self, vehicle: int) -> Any:
-        """Sample ``vehicle`` at ``phase + k·period``, k = 0, 1, ... (k is the sample index).
+        """Sample and send beacon k of ``vehicle`` at phase + k·period + U(0, jitter).
 
-        A slot re-keyed for a new vehicle is interrupted and resumes on the new vehicle's
-        phase, at the first instant of its grid not before now.
+        The jitter (``traffic.jitter_s``), drawn from the vehicle's timing stream after its
+        phase, keeps two vehicles with close phases from colliding on every beacon of the run.
+        A slot re-keyed for a new vehicle is interrupted and replays the new vehicle's grid
+        from k = 0 (drawing the same jitters) up to the first beacon not before now, so the
+        vehicle samples as it would have in a slot of its own.
         """
         sensor = self.sensors[vehicle]
+        jitter_s = self.jitter_s
         k = 0
+        catching_up = False
         while True:
             due_s = self._phase_s[vehicle] + k * self.period_s
+            if jitter_s > 0.0:
+                due_s += float(self._timing[vehicle].uniform(0.0, jitter_s))
+            if catching_up and due_s < self.env.now:
+                k += 1
+                continue
+            catching_up = False
             try:
                 yield self.env.timeout(max(0.0, due_s - self.env.now))
             except simpy.Interrupt:
-                late_s = self.env.now - self._phase_s[vehicle]
-                k = max(0, math.ceil(late_s / self.period_s - 1e-9))
+                k, catching_up = 0, True
                 continue
             k += 1
             if not self.active[vehicle]:
@@ -352,7 +368,15 @@ class Simulation:
         gain = self.path_loss.gain_db(d, self.scenario.radio.frequency_hz)
         return self.scenario.radio.tx_power_dbm + np.asarray(gain, dtype=float)
 
+    def channel_busy(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """CBR per station and 100 ms window (N, K) and carrier-sense busy time (s, shape (N,))
+        up to now; ``None`` for the ideal link (no medium)."""
+        medium = getattr(self, "medium", None)
+        if not isinstance(medium, Medium):
+            return None
+        return medium.cbr.ratios(self.env.now), medium.busy_time_s()
+
     @property
     def sensitivity_dbm(self) -> float:
-        """The reception model's sync threshold at the scenario's rate (dBm)."""
-        return float(self.reception.sync_threshold_dbm(self.scenario.radio.data_rate_mbps))
+        """The reception model's sensitivity at the scenario's rate (dBm)."""
+        return float(self.reception.rate_sensitivity_dbm(self.scenario.radio.data_rate_mbps))
