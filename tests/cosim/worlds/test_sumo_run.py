@@ -78,6 +78,11 @@ def test_vehicles_send_and_receive_only_while_sumo_has_them(tmp_path: Path) -> N
         assert holder(receiver, rx_time) is not None, (receiver, rx_time)
     reused = [s for s in range(16) if len({o.get(s) for o in owner} - {None}) > 1]
     assert reused  # vehicles left and others took their slots
+    # the medium's active mask: no reception row at all for a slot empty when the frame started
+    rx = sim.log.receptions()
+    assert rx["receiver"].size > 5000
+    for receiver, start in zip(rx["receiver"].tolist(), rx["tx_start_s"].tolist(), strict=True):
+        assert holder(receiver, start) is not None, (receiver, start)
 
 
 def test_a_reused_slot_draws_noise_from_its_new_vehicle_stream(tmp_path: Path) -> None:
