@@ -119,7 +119,7 @@ def write_run(
     outputs.finish()
     atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
-    write_world_outputs(done, out_dir)
+    write_world_outputs(done, out_dir, frames_kept=outputs.frames_format != "none")
     distances = distance_table(outputs.aggregates)
     write_csv(out_dir / "distance_bins.csv", distances)
     busy = sim.channel_busy()
@@ -138,9 +138,13 @@ def write_run(
     logger.info("wrote results to %s", out_dir)
 
 
-def write_world_outputs(done: CompletedRun, out_dir: Path) -> None:
-    """``one_report.txt`` and, when recorded, ``motion.csv``."""
+def write_world_outputs(done: CompletedRun, out_dir: Path, *, frames_kept: bool = True) -> None:
+    """``one_report.txt`` (when the frame log was kept) and, when recorded, ``motion.csv``."""
     sim = done.sim
+    if done.motion is not None:
+        done.motion.write(out_dir / MOTION_FILE)
+    if not frames_kept:
+        return
     frames = sim.log.frames()
     receptions = sim.log.receptions()
     history = done.population
@@ -164,8 +168,6 @@ def write_world_outputs(done: CompletedRun, out_dir: Path) -> None:
         receiver_present,
     )
     atomic_write_text(out_dir / REPORT_FILE, text)
-    if done.motion is not None:
-        done.motion.write(out_dir / MOTION_FILE)
 
 
 def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) -> None:
