@@ -158,6 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("path_loss", "shadowing", "fading", "reception", "post_reception"),
         help="the checked model's stage (default: inferred from its methods)",
     )
+    add_export_command(sub, verbose)
     return parser
 
 
@@ -187,6 +188,27 @@ def check_channel_command(args: argparse.Namespace) -> int:
     report = check_model(args.check, parse_params(args.params), args.stage)
     print(report)
     return EXIT_OK if report.ok else EXIT_BAD_INPUT
+
+
+def add_export_command(
+    sub: argparse._SubParsersAction[argparse.ArgumentParser], verbose: argparse.ArgumentParser
+) -> None:
+    """``cosim export FORMAT RUN_DIR [--out FILE]`` (see :mod:`cosim.export`)."""
+    export = sub.add_parser(
+        "export", help="write a run's true motion in another tool's format", parents=[verbose]
+    )
+    export.add_argument("format", choices=("one-movement",), help="one-movement: ONE trace")
+    export.add_argument("run_dir", type=Path, help="a run directory with motion.csv")
+    export.add_argument("--out", type=out_dir, help="file to write (default: in RUN_DIR)")
+
+
+def run_export_command(args: argparse.Namespace) -> int:
+    """``cosim export``: one file written, its path printed."""
+    from cosim.export import export_one_movement
+
+    target = export_one_movement(args.run_dir, args.out)
+    print(f"wrote {target}")
+    return EXIT_OK
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
@@ -292,6 +314,8 @@ def dispatch(args: argparse.Namespace) -> int:
         return EXIT_OK
     if args.command == "sweep":
         return run_sweep_command(args)
+    if args.command == "export":
+        return run_export_command(args)
     if args.command == "validate" and api.is_sweep_file(args.scenario):
         print(api.validate_sweep(args.scenario, args.overrides))
         return EXIT_OK

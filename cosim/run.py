@@ -13,8 +13,9 @@ from cosim.awareness.models import obtain_models
 from cosim.config.scenario import Scenario
 from cosim.engine.completed import CompletedRun
 from cosim.engine.kernel import Simulation
-from cosim.engine.worlds import build_world
+from cosim.engine.worlds import build_world, close_world
 from cosim.outputs.atomic import staged_directory
+from cosim.outputs.motion_log import MotionRecorder, PopulationHistory
 from cosim.outputs.report import format_report
 from cosim.outputs.results import build_summary, write_run
 from cosim.outputs.run_outputs import RunOutputs
@@ -67,10 +68,20 @@ def simulate(
         frame_subscribers=outputs.frame_subscribers if outputs is not None else (),
         records=outputs,
     )
-    done = CompletedRun(sim, bank, origin)
+    motion = MotionRecorder(sim) if scenario.mobility.record_motion else None
+    done = CompletedRun(sim, bank, origin, PopulationHistory(sim), motion)
+    try:
+        run_simulation(sim, scenario, progress)
+    finally:
+        close_world(sim.world)
+    return done
+
+
+def run_simulation(sim: Simulation, scenario: Scenario, progress: bool) -> None:
+    """Run ``sim`` to the scenario's end, with a progress bar if asked."""
     if not progress:
         sim.run()
-        return done
+        return
     # the bar moves by wall time (a chunk of about half a second each), not by 1 % of the run;
     # off a terminal a long run logs an early estimate of its length and its quarters instead
     reporter = RunBar if bars_wanted() else RunLog
@@ -81,7 +92,6 @@ def simulate(
         )
     finally:
         bar.close()
-    return done
 
 
 def run_scenario(

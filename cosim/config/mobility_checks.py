@@ -5,12 +5,21 @@ Imported only when a table is otherwise valid: it imports the agents (highway-en
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from agents.controllers import IdmParams
 from agents.pedestrian import PedestrianEvent
 from agents.vehicle import VehicleConfigError
-from agents.worlds import ParkedWorldConfig, TrackWorldConfig
+from agents.worlds import (
+    LogFormatError,
+    LogWorldConfig,
+    ParkedWorldConfig,
+    SumoWorldConfig,
+    TrackWorldConfig,
+)
 from agents.worlds import build_world as build_agents_world
 from agents.worlds.highway_world import HighwayWorldConfig
+from agents.worlds.sumo_world import SumoError, load_libsumo, sumo_binary
 from cosim.config.mobility_section import MobilitySection
 from cosim.errors import Problem
 
@@ -56,7 +65,42 @@ def highway_config(mobility: MobilitySection) -> HighwayWorldConfig:
     )
 
 
-def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldConfig:
+LOG_KEYS = {
+    "wheelbase_m": "mobility.derive.wheelbase_m",
+    "smoothing_s": "mobility.derive.smoothing_s",
+}
+
+WorldConfig = TrackWorldConfig | ParkedWorldConfig | LogWorldConfig | SumoWorldConfig
+
+
+def sumo_config(mobility: MobilitySection, seed: int = 0) -> SumoWorldConfig:
+    """The SUMO world of a ``kind = "sumo"`` table (``seed``: SUMO's ``--seed``)."""
+    s = mobility.sumo
+    return SumoWorldConfig(
+        route_file=Path(s.route_file),
+        net_file=Path(s.net_file) if s.net_file else None,
+        nodes_file=Path(s.nodes_file) if s.nodes_file else None,
+        edges_file=Path(s.edges_file) if s.edges_file else None,
+        step_length_s=s.step_length_s,
+        seed=seed,
+        max_vehicles=s.max_vehicles,
+        wheelbase_m=mobility.derive.wheelbase_m,
+    )
+
+
+def log_config(mobility: MobilitySection) -> LogWorldConfig:
+    """The log replay of a ``kind = "trace"`` or ``"one"`` mobility table."""
+    one = mobility.kind == "one"
+    return LogWorldConfig(
+        path=Path(mobility.one.path if one else mobility.trace.path),
+        format="one" if one else "csv",
+        normalize=mobility.one.normalize,
+        wheelbase_m=mobility.derive.wheelbase_m,
+        smoothing_s=mobility.derive.smoothing_s,
+    )
+
+
+def world_config(mobility: MobilitySection) -> WorldConfig:
     """The agents-side configuration of a scenario's mobility.
 
     Raises
@@ -65,6 +109,10 @@ def world_config(mobility: MobilitySection) -> TrackWorldConfig | ParkedWorldCon
         The combination of values is not drivable (e.g. a pedestrian closer than the
         emergency stopping distance).
     """
+    if mobility.kind in ("trace", "one"):
+        return log_config(mobility)
+    if mobility.kind == "sumo":
+        return sumo_config(mobility)
     if mobility.kind == "parked":
         p = mobility.parked
         return ParkedWorldConfig(
@@ -115,12 +163,51 @@ def mobility_problems(mobility: MobilitySection) -> list[Problem]:
         except VehicleConfigError as exc:
             return [Problem(dotted_key(key, HIGHWAY_KEYS), msg) for key, msg in exc.problems]
         return []
+    if mobility.kind in ("trace", "one"):
+        return log_problems(mobility)
+    if mobility.kind == "sumo":
+        return sumo_problems(mobility)
     keys = PARKED_KEYS if mobility.kind == "parked" else TRACK_KEYS
     try:
         build_agents_world(world_config(mobility))  # some checks need the built track
     except VehicleConfigError as exc:
         return [Problem(dotted_key(key, keys), msg) for key, msg in exc.problems]
     return []
+
+
+def log_problems(mobility: MobilitySection) -> list[Problem]:
+    """Problems of a log replay: the file's rows and columns, or the derivation keys."""
+    path_key = f"mobility.{mobility.kind}.path"
+    config = log_config(mobility)
+    if not config.path.is_file():
+        return []  # reported by resolve_mobility
+    try:
+        build_agents_world(config)
+    except LogFormatError as exc:
+        return [Problem(path_key, msg) for _, msg in exc.problems]
+    except VehicleConfigError as exc:
+        return [Problem(dotted_key(key, LOG_KEYS), msg) for key, msg in exc.problems]
+    return []
+
+
+def sumo_problems(mobility: MobilitySection) -> list[Problem]:
+    """SUMO installed, and the motion step a divisor of SUMO's step (SUMO is not started)."""
+    problems = []
+    try:
+        load_libsumo()
+        sumo_binary("sumo")
+    except SumoError as exc:
+        problems.append(Problem("mobility.kind", exc.problems[0][1]))
+    ratio = mobility.sumo.step_length_s / mobility.motion_step_s
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        problems.append(
+            Problem(
+                "mobility.motion_step_s",
+                f"expected a divisor of mobility.sumo.step_length_s "
+                f"{mobility.sumo.step_length_s} s, got {mobility.motion_step_s} s",
+            )
+        )
+    return problems
 
 
 def dotted_key(agents_key: str, keys: dict[str, str]) -> str:

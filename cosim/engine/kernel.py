@@ -126,6 +126,7 @@ class Simulation:
         self._sample_subscribers: list[SampleSubscriber] = []
         self._tick_subscribers: list[TickSubscriber] = []
         self._population_subscribers: list[PopulationSubscriber] = []
+        self._keyed_by = list(self.names)  # the id each slot's per-vehicle streams are keyed by
         self.active: BoolArray = np.ones(n, dtype=np.bool_)
         """Which stations exist now (all, unless the world is a ChangingPopulation)."""
         self.stations: list[Sender] = (
@@ -154,10 +155,10 @@ class Simulation:
                 self.medium.set_active(self.active)
         self.env.process(self._motion(scenario.mobility.motion_step_s))
         self.jitter_s = scenario.traffic.jitter_s
-        for i in range(n):
-            timing = self.streams.generator(Purpose.SAMPLING_PHASE, self.names[i])
-            phase_s = float(timing.uniform(0, self.period_s))
-            self.env.process(self._sampling(i, phase_s, timing))
+        # a vehicle's timing stream gives its phase, then its beacons' jitter
+        self._timing = [self.streams.generator(Purpose.SAMPLING_PHASE, name) for name in self.names]
+        self._phase_s = [float(t.uniform(0, self.period_s)) for t in self._timing]
+        self._samplers = [self.env.process(self._sampling(i)) for i in range(n)]
         self.content_policy: ContentPolicy = (
             content_policy if content_policy is not None else ObservationFrames()
         )
@@ -232,6 +233,14 @@ class Simulation:
         )
         return [IdealStation(network, i, radio.data_rate_mbps) for i in range(n)]
 
+    @property
+    def sampling_phase_s(self) -> tuple[float, ...]:
+        """Vehicle i's beacon k is due at ``sampling_phase_s[i] + k · period_s`` (+ jitter) (s).
+
+        A slot that a new vehicle takes gets that vehicle's own phase.
+        """
+        return tuple(self._phase_s)
+
     def transmit(self, vehicle: int, request: FrameRequest) -> Frame | None:
         """Hand the frame ``request`` describes to ``vehicle``'s radio now.
 
@@ -277,9 +286,27 @@ class Simulation:
         self.active = active
         if isinstance(getattr(self, "medium", None), Medium):
             self.medium.set_active(active)
+        if entered:
+            self._rekey(entered)
         now = self.env.now
         for subscriber in self._population_subscribers:
             subscriber(active, entered, left, now)
+
+    def _rekey(self, slots: tuple[int, ...]) -> None:
+        """Key the sensor noise, sampling phase and MAC backoff of reused slots by new ids."""
+        names = self.world.names
+        for i in slots:
+            vehicle_id = names[i]
+            if vehicle_id == self._keyed_by[i]:
+                continue
+            self._keyed_by[i] = vehicle_id
+            self.sensors[i].rekey(self.streams.generator(Purpose.SENSOR, vehicle_id))
+            self._timing[i] = self.streams.generator(Purpose.SAMPLING_PHASE, vehicle_id)
+            self._phase_s[i] = float(self._timing[i].uniform(0, self.period_s))
+            self._samplers[i].interrupt()
+            station = self.stations[i]
+            if isinstance(station, Station):
+                station.rekey(self.streams.generator(Purpose.MAC_BACKOFF, vehicle_id))
 
     def _motion(self, dt_s: float) -> Any:
         step = 0
@@ -294,18 +321,32 @@ class Simulation:
             for subscriber in self._tick_subscribers:
                 subscriber(self.env.now)
 
-    def _sampling(self, vehicle: int, phase_s: float, timing: np.random.Generator) -> Any:
-        # Beacon k is sampled and sent at phase + k·period + U(0, jitter) (traffic.jitter_s):
-        # the jitter, drawn from the vehicle's timing stream after its phase, keeps two vehicles
-        # with close phases from colliding on every beacon of the run.
+    def _sampling(self, vehicle: int) -> Any:
+        """Sample and send beacon k of ``vehicle`` at phase + k·period + U(0, jitter).
+
+        The jitter (``traffic.jitter_s``), drawn from the vehicle's timing stream after its
+        phase, keeps two vehicles with close phases from colliding on every beacon of the run.
+        A slot re-keyed for a new vehicle is interrupted and replays the new vehicle's grid
+        from k = 0 (drawing the same jitters) up to the first beacon not before now, so the
+        vehicle samples as it would have in a slot of its own.
+        """
         sensor = self.sensors[vehicle]
         jitter_s = self.jitter_s
         k = 0
+        catching_up = False
         while True:
-            due_s = phase_s + k * self.period_s
+            due_s = self._phase_s[vehicle] + k * self.period_s
             if jitter_s > 0.0:
-                due_s += float(timing.uniform(0.0, jitter_s))
-            yield self.env.timeout(max(0.0, due_s - self.env.now))
+                due_s += float(self._timing[vehicle].uniform(0.0, jitter_s))
+            if catching_up and due_s < self.env.now:
+                k += 1
+                continue
+            catching_up = False
+            try:
+                yield self.env.timeout(max(0.0, due_s - self.env.now))
+            except simpy.Interrupt:
+                k, catching_up = 0, True
+                continue
             k += 1
             if not self.active[vehicle]:
                 continue

@@ -21,6 +21,8 @@ from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
 from cosim.outputs.distance_stats import distance_table
+from cosim.outputs.motion_log import MOTION_FILE
+from cosim.outputs.one_report import REPORT_FILE, one_report
 from cosim.outputs.plots import plot_communication
 from cosim.outputs.scale_plots import plot_scale
 from cosim.outputs.tables import write_csv
@@ -132,6 +134,7 @@ def write_run(
     outputs.finish()
     atomic_write_text(out_dir / "scenario.toml", tomli_w.dumps(drop_none(sim.scenario.to_table())))
     atomic_write_text(out_dir / "summary.json", dumps_json(summary))
+    write_world_outputs(done, out_dir, frames_kept=outputs.frames_format != "none")
     distances = distance_table(outputs.aggregates)
     write_csv(out_dir / "distance_bins.csv", distances)
     busy = sim.channel_busy()
@@ -148,6 +151,38 @@ def write_run(
         write_awareness(done, out_dir, plots=plots)
     outputs.discard_spill()
     logger.info("wrote results to %s", out_dir)
+
+
+def write_world_outputs(done: CompletedRun, out_dir: Path, *, frames_kept: bool = True) -> None:
+    """``one_report.txt`` (when the frame log was kept) and, when recorded, ``motion.csv``."""
+    sim = done.sim
+    if done.motion is not None:
+        done.motion.write(out_dir / MOTION_FILE)
+    if not frames_kept:
+        return
+    frames = sim.log.frames()
+    receptions = sim.log.receptions()
+    history = done.population
+    present = (
+        history.count_at(frames["created_s"])
+        if history is not None
+        else np.full(frames["created_s"].size, len(sim.names), dtype=np.int64)
+    )
+    arrived = np.where(
+        np.isnan(receptions["rx_time_s"]), receptions["created_s"], receptions["rx_time_s"]
+    )
+    receiver_present = (
+        history.present(arrived, receptions["receiver"]) if history is not None else None
+    )
+    text = one_report(
+        sim.scenario.name,
+        sim.scenario.scenario.duration_s,
+        frames,
+        receptions,
+        present,
+        receiver_present,
+    )
+    atomic_write_text(out_dir / REPORT_FILE, text)
 
 
 def write_awareness(done: CompletedRun, out_dir: Path, *, plots: bool = True) -> None:
