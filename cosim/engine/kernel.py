@@ -8,7 +8,11 @@ Processes of a run (all in one :class:`simpy.Environment`, time in seconds):
   subscribers and hands it to the content policy, which decides the frame
   (:mod:`cosim.engine.hooks`);
 - the **medium** and **stations** (:mod:`cosim.net`) — contention, airtime, the channel, and
-  delivery of each decoded frame to the delivery subscribers at its arrival time.
+  delivery of each decoded frame to the delivery subscribers at its arrival time (none are
+  scheduled while nobody subscribes).
+
+Why this module is long: it wires every part of a run (world, medium and its stages, stations,
+sensors, records, subscribers) in one place, so that the order of construction is visible.
 
 Every extension point is in :mod:`cosim.engine.hooks`. Nothing outside the medium decides
 whether or when a frame arrives.
