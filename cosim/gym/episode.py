@@ -16,8 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.worlds.base import World
-from cosim.awareness.bank import AwarenessBank, SharedAbnormality, ShareDecision
+from cosim.awareness.bank import AwarenessBank, ShareDecision
 from cosim.awareness.models import ModelSet
+from cosim.awareness.views import SharedAbnormality
 from cosim.engine.hooks import ContentPolicy, Engine, FrameRequest
 from cosim.engine.kernel import Simulation
 from cosim.engine.records import Sample

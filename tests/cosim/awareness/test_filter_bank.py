@@ -8,7 +8,8 @@ import numpy as np
 from awareness_paths import EMERGENCY, SHORT
 
 from cosim.api import load_scenario
-from cosim.awareness.bank import ABNORMALITY_PAYLOAD_BYTES, ViewSource
+from cosim.awareness.bank import ABNORMALITY_PAYLOAD_BYTES
+from cosim.awareness.views import ViewSource
 from cosim.engine.completed import CompletedRun
 from cosim.run import simulate
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from sklearn.metrics import roc_auc_score
 
-from cosim.awareness.bank import LinkEstimator
 from cosim.awareness.evaluation import evaluate_pairs, hold_last, pair_series
+from cosim.awareness.views import LinkEstimator
 
 
 def loop_hold_last(values: list[float], initial: float) -> list[float]:

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.awareness.bank import SharedAbnormality
 from cosim.awareness.models import ModelSet
+from cosim.awareness.views import SharedAbnormality
 from cosim.engine.records import Sample
 from cosim.gym.env import AwarenessBudgetEnv
 from cosim.gym.spaces import ABNORMALITY, OBSERVATIONS, SKIP
