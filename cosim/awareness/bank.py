@@ -42,6 +42,7 @@ from agents.evaluation import RocCurve
 from agents.mjpf import MJPF as MJPFFilter
 from agents.mjpf import StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
+from cosim.awareness.gaps import GapFill, flush_all, gap_fills
 from cosim.awareness.models import ModelSet
 from cosim.awareness.plugins import MJPF, DetectorResult, PluginFilter
 from cosim.awareness.threshold import mjpf_config, operating_thresholds, plugin_training
@@ -156,6 +157,10 @@ class AwarenessBank:
         ]
         self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
         self.views = ViewLog()
+        live = self.awareness.lost_samples_live and self.awareness.lost_samples != ZERO_OBSERVATION
+        self.gaps: dict[tuple[int, int], GapFill] = (
+            gap_fills(self.n, self.awareness.lost_samples, self.views) if live else {}
+        )
         self.links = [LinkEstimator(self.n, self.awareness.adaptive_window) for _ in range(self.n)]
         self.late_frames = 0
         self._evaluation: Evaluation | None = None
@@ -252,6 +257,8 @@ class AwarenessBank:
             payload = yield inbox.get()
             if isinstance(payload, SharedAbnormality):
                 self.views.adopt(i, payload, self.env.now)
+                if self.gaps:
+                    self.gaps[(i, j)].report(payload.index, payload.theta, self.env.now)
                 continue
             if payload.index <= filt.step_index:
                 self.late_frames += 1  # cannot happen with one FIFO queue per sender
@@ -260,10 +267,14 @@ class AwarenessBank:
             zero_fill = self.awareness.lost_samples == ZERO_OBSERVATION
             for result in step_through_gap(filt, payload.index, observation, zero_fill):
                 self.views.add(i, j, self.env.now, result, ViewSource.REMOTE_FILTER)
+                if self.gaps:
+                    self.gaps[(i, j)].report(result.step, result.theta, self.env.now)
 
     def evaluate(self) -> Evaluation:
         """Detection metrics and curves of every pair (see :func:`evaluate_pairs`)."""
         if self._evaluation is None:
+            if self.gaps:  # the run is over: samples lost after the last frame are filled now
+                flush_all(self.gaps, self.sim.samples.columns())
             self._evaluation = evaluate_pairs(
                 self.views.columns(),
                 self.sim.samples.columns(),
@@ -272,5 +283,6 @@ class AwarenessBank:
                 consecutive=self.awareness.detection_samples,
                 window=self.awareness.evaluation_samples,
                 policy=self.awareness.lost_samples,
+                live=bool(self.gaps),
             )
         return self._evaluation

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.evaluation import RocCurve, detection_metrics, evaluation_window, roc_curve
+from cosim.awareness.views import ViewSource
 
 LOST_SAMPLE_POLICIES = ("hold", "drop", "zero")
 """Scoring-only policies for samples the observer never got evidence for."""
@@ -135,6 +136,7 @@ def evaluate_pairs(
     consecutive: int = 1,
     window: int = 0,
     policy: str = "hold",
+    live: bool = False,
 ) -> tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]:
     """Detection metrics for every (observer, observed) pair.
 
@@ -147,6 +149,10 @@ def evaluate_pairs(
     window : samples scored around the abnormal interval (0: the whole run)
     policy : the lost-sample policy of the main figures; every policy of
         :data:`LOST_SAMPLE_POLICIES` is also reported under ``lost_sample_policies``
+    live : the observers applied ``policy`` as the run went (:mod:`cosim.awareness.gaps`):
+        the records carry its θ for lost samples, a sample without θ is one it dropped, and
+        ``lost_sample_policies`` reports that policy only; the evidence ratio leaves out the
+        policy's rows
 
     Returns
     -------
@@ -163,14 +169,15 @@ def evaluate_pairs(
     for i in range(n):
         for j in range(n):
             held = pair_series(views, samples, i, j).window(window)
-            series = held.with_policy(policy)
+            series = held.with_policy("drop" if live else policy)
+            evidence = pair_series(real_rows(views), samples, i, j).window(window).evidence
             both = 0 < int(series.label.sum()) < series.label.size
             curve = roc_curve(series.score, series.label) if both else None
             entry: dict[str, Any] = {
                 "observer": names[i],
                 "observed": names[j],
                 "samples": int(series.score.size),
-                "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
+                "evidence_ratio": float(evidence.mean()) if evidence.size else 0.0,
                 "abnormal_samples": int(series.label.sum()),
                 "abnormal_from_s": float(series.time_s[series.label].min())
                 if series.label.any()
@@ -197,9 +204,21 @@ def evaluate_pairs(
                     name: policy_figures(held.with_policy(name), float(thresholds[j]), consecutive)
                     for name in LOST_SAMPLE_POLICIES
                 }
+                if live:
+                    entry["lost_sample_policies"] = {
+                        policy: policy_figures(series, float(thresholds[j]), consecutive)
+                    }
             metrics.append(entry)
             curves[(i, j)] = (series, curve)
     return metrics, curves
+
+
+def real_rows(views: Mapping[str, NDArray[Any]]) -> Mapping[str, NDArray[Any]]:
+    """The θ log without the rows a live lost-sample policy reported (source ``GAP_FILLED``)."""
+    if "source" not in views:
+        return views
+    keep = views["source"] != ViewSource.GAP_FILLED
+    return {name: column[keep] for name, column in views.items()}
 
 
 POLICY_FIGURES = ("auc", "acc", "balanced_accuracy", "tpr_at_fpr_0.05", "detection_delay_s")

@@ -20,6 +20,8 @@ class ViewSource:
     OWN_FILTER = 0
     REMOTE_FILTER = 1
     ADOPTED = 2
+    GAP_FILLED = 3
+    """Reported by a live lost-sample policy for a sample without θ (cosim.awareness.gaps)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,6 +126,12 @@ class ViewLog:
                 shared.word,
                 ViewSource.ADOPTED,
             )
+        )
+
+    def fill(self, observer: int, observed: int, step: int, time_s: float, theta: float) -> None:
+        """Record the θ a live lost-sample policy reports for sample ``step``."""
+        self.rows.append(
+            (observer, observed, step, time_s, theta, math.nan, -1, ViewSource.GAP_FILLED)
         )
 
     def columns(self) -> dict[str, NDArray[Any]]:

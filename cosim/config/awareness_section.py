@@ -96,6 +96,14 @@ class AwarenessSection:
             choices=("hold", "drop", "zero", "zero_observation"),
         ),
     )
+    lost_samples_live: bool = field(
+        default=False,
+        metadata=meta(
+            "apply hold | drop | zero in the observer's filter process as the run goes (its "
+            "records then carry the policy's θ for every lost sample) instead of scoring them "
+            "from the records afterwards; the figures are the same (tested)"
+        ),
+    )
     heldout_seed_offset: int = field(
         default=1,
         metadata=meta(
