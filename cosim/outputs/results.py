@@ -99,6 +99,7 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
             "detection_samples": aw.detection_samples,
             "evaluation_samples": aw.evaluation_samples,
             "lost_samples": aw.lost_samples,
+            "lost_samples_live": aw.lost_samples_live,
             "filter": {
                 "jump_probability": aw.jump_probability,
                 "aggregate": aw.aggregate,

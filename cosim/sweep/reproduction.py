@@ -1,0 +1,403 @@
+"""The paper's tables, mechanism by mechanism, from a finished ``paper_reproduction`` sweep.
+
+``python -m cosim.sweep.reproduction SWEEP_DIR`` reads the sweep's ``manifest.json`` and every
+run, and writes ``reproduction.json`` (every number) and ``reproduction.md`` (the tables quoted
+in ``docs/results.md``) into ``SWEEP_DIR``:
+
+- **Packet-loss table** (the paper's Table "packet loss ratio"): the distance study's
+  leader → follower losses per K convention, K and data rate, pooled over seeds, with the exact
+  (Garwood) Poisson 95 % interval on the lost count; the K = 0 / K = 3 ratio against the paper's
+  and against the deep-fade bound of i.i.d. Rician fading with a threshold receiver,
+  ``(K0 + 1) e^(−K0) / ((K3 + 1) e^(−K3))`` for the effective K of each convention.
+- **ROC tables** (AUC and ACC per K and rate): the emergency-stop runs re-scored from their
+  records (:mod:`cosim.awareness.rescore`) under each scoring-only lost-sample policy and each
+  evaluation window, the live zero-observation runs, and the no-loss reference; mean over seeds
+  with the sweep's logit-scale t-interval, and the AUC drop from no loss paired by seed.
+
+Nothing is simulated here; every number comes from the run directories.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from scipy import stats
+
+from cosim.awareness.rescore import DEFAULT_WINDOWS, clean, read_run_records, score_records
+from cosim.errors import CosimError
+from cosim.outputs.atomic import atomic_write_text
+from cosim.sweep.intervals import Interval, mean_ci, metric_ci
+
+logger = logging.getLogger(__name__)
+
+PAPER_AUC = {
+    18: {"no loss": 0.9039, 3.0: 0.86665, 2.6: 0.8444, 1.8: 0.7788, 0.0: 0.7059},
+    27: {"no loss": 0.9039, 3.0: 0.8653, 2.6: 0.8409, 1.8: 0.7743, 0.0: 0.6994},
+}
+PAPER_ACC = {
+    18: {"no loss": 0.9826, 3.0: 0.9814, 2.6: 0.9814, 1.8: 0.9764, 0.0: 0.9764},
+    27: {"no loss": 0.9826, 3.0: 0.9801, 2.6: 0.9777, 1.8: 0.9764, 0.0: 0.9764},
+}
+PAPER_PLR = {
+    18: {3.0: 0.0025, 2.6: 0.0037, 1.8: 0.0099, 0.0: 0.0310},
+    27: {3.0: 0.0037, 2.6: 0.0074, 1.8: 0.0160, 0.0: 0.0410},
+}
+"""The paper's Tables (ROC features at 18 and 27 Mbps; packet-loss ratio), as printed."""
+
+K_VALUES = (3.0, 2.6, 1.8, 0.0)
+RATES = (18, 27)
+CONVENTIONS = ("linear", "db", "amplitude")
+LOSS_REFERENCE = ""
+"""The distance study is the sweep's grid (no reference)."""
+MECHANISMS = ("hold", "drop", "zero", "zero_observation")
+
+
+class ReproductionError(CosimError):
+    """The directory is not a finished ``paper_reproduction`` sweep."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of the manifest."""
+
+    path: Path
+    reference: str
+    axes: dict[str, Any]
+    seed: int
+
+
+def load_runs(sweep_dir: Path) -> list[Run]:
+    """Every run the sweep's manifest lists (:class:`ReproductionError` if one is missing)."""
+    try:
+        manifest = json.loads((sweep_dir / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ReproductionError(f"{sweep_dir}/manifest.json: not readable ({exc})") from None
+    configs = {c["label"]: c for c in manifest["configurations"]}
+    runs = []
+    for entry in manifest["runs"]:
+        config = configs[entry["configuration"]]
+        path = sweep_dir / entry["dir"]
+        if not (path / "summary.json").is_file():
+            raise ReproductionError(f"{path}: unfinished run (re-run the sweep to finish it)")
+        runs.append(Run(path, config["reference"], dict(config["axes"]), int(entry["seed"])))
+    return runs
+
+
+def link_counts(summary: dict[str, Any], sender: str, receiver: str) -> tuple[int, int]:
+    """(frames sent, frames received) on the ``sender → receiver`` link of a run."""
+    for link in summary["links"]:
+        if link["sender"] == sender and link["receiver"] == receiver:
+            return int(link["frames_sent"]), int(link["frames_received"])
+    raise ReproductionError(f"no {sender} -> {receiver} link in the run")
+
+
+def poisson_ratio_interval(lost: int, sent: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Exact (Garwood) Poisson interval on ``lost`` events, divided by ``sent`` frames."""
+    alpha = 1.0 - confidence
+    low = 0.0 if lost == 0 else float(stats.chi2.ppf(alpha / 2, 2 * lost)) / 2.0
+    high = float(stats.chi2.ppf(1.0 - alpha / 2, 2 * lost + 2)) / 2.0
+    return low / sent, high / sent
+
+
+def effective_k(k: float, convention: str) -> float:
+    """K_eff of ``k`` read in ``convention`` (docs/channel-models.md)."""
+    if convention == "db":
+        return float(10.0 ** (k / 10.0))
+    if convention == "amplitude":
+        return k * k
+    return k
+
+
+def deep_fade_ratio_bound(convention: str) -> float:
+    """Largest K = 0 / K = 3 loss ratio i.i.d. Rician fading gives a threshold receiver."""
+    k0, k3 = effective_k(0.0, convention), effective_k(3.0, convention)
+    return (k0 + 1.0) * math.exp(-k0) / ((k3 + 1.0) * math.exp(-k3))
+
+
+def loss_table(runs: Iterable[Run], observer: str, observed: str) -> list[dict[str, Any]]:
+    """The distance study's pooled loss per (convention, K, rate) with Poisson intervals."""
+    pooled: dict[tuple[str, float, int], list[int]] = {}
+    for run in runs:
+        if run.reference != LOSS_REFERENCE:
+            continue
+        summary = json.loads((run.path / "summary.json").read_text(encoding="utf-8"))
+        sent, received = link_counts(summary, observed, observer)
+        key = (
+            str(run.axes["channel.k_convention"]),
+            float(run.axes["channel.k_factor"]),
+            int(run.axes["radio.data_rate_mbps"]),
+        )
+        counts = pooled.setdefault(key, [0, 0, 0])
+        counts[0] += sent
+        counts[1] += sent - received
+        counts[2] += 1
+    rows = []
+    for (convention, k, rate), (sent, lost, seeds) in sorted(pooled.items()):
+        low, high = poisson_ratio_interval(lost, sent)
+        rows.append(
+            {
+                "convention": convention,
+                "k_factor": k,
+                "k_effective": effective_k(k, convention),
+                "data_rate_mbps": rate,
+                "seeds": seeds,
+                "sent": sent,
+                "lost": lost,
+                "packet_loss_ratio": lost / sent,
+                "low": low,
+                "high": high,
+                "paper": PAPER_PLR.get(rate, {}).get(k),
+            }
+        )
+    return rows
+
+
+def detection_rows(runs: Iterable[Run], windows: Sequence[int]) -> list[dict[str, Any]]:
+    """Every emergency-stop run's follower → leader figures per mechanism and window."""
+    rows = []
+    for run in runs:
+        if run.reference == LOSS_REFERENCE:
+            continue
+        records = read_run_records(run.path)
+        scored = score_records(records, windows=windows)
+        summary = json.loads((run.path / "summary.json").read_text(encoding="utf-8"))
+        sent, received = link_counts(summary, "leader", "follower")
+        for row in scored["rows"]:
+            if (row["observer"], row["observed"]) != ("follower", "leader"):
+                continue
+            rows.append(
+                {
+                    "reference": run.reference,
+                    "k_factor": float(run.axes.get("channel.k_factor", math.nan)),
+                    "data_rate_mbps": int(run.axes["radio.data_rate_mbps"]),
+                    "seed": run.seed,
+                    "policy": row["policy"],
+                    "window": row["window_samples"],
+                    "auc": row.get("auc"),
+                    "acc": row.get("acc"),
+                    "acc_never_fire": row.get("acc_never_fire"),
+                    "balanced_accuracy": row.get("balanced_accuracy"),
+                    "loss_ratio": 1.0 - received / sent,
+                }
+            )
+    return rows
+
+
+def interval_dict(interval: Interval) -> dict[str, float]:
+    """An interval as JSON numbers."""
+    return {"mean": interval.mean, "low": interval.low, "high": interval.high, "n": interval.n}
+
+
+def roc_table(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Mean and interval of AUC, ACC and the paired AUC drop per mechanism, window, K, rate."""
+
+    def value(r: dict[str, Any], key: str) -> float:
+        v = r.get(key)
+        return math.nan if v is None else float(v)
+
+    no_loss = {
+        (r["data_rate_mbps"], r["seed"], r["window"]): r
+        for r in rows
+        if r["reference"] == "no_loss" and r["policy"] == "hold"
+    }
+    groups: dict[tuple[str, int, str, int], list[dict[str, Any]]] = {}
+    for r in rows:
+        if r["reference"] == "no_loss":
+            if r["policy"] != "hold":
+                continue
+            key = ("no loss", r["window"], "no loss", r["data_rate_mbps"])
+        else:
+            mechanism = "zero_observation" if r["reference"] == "zero_observation" else r["policy"]
+            key = (mechanism, r["window"], f"{r['k_factor']:g}", r["data_rate_mbps"])
+        groups.setdefault(key, []).append(r)
+    out = []
+    for (mechanism, window, k, rate), members in sorted(groups.items()):
+        drops = [
+            value(no_loss[(rate, m["seed"], window)], "auc") - value(m, "auc")
+            for m in members
+            if (rate, m["seed"], window) in no_loss
+        ]
+        paper_key: str | float = k if k == "no loss" else float(k)
+        paper_auc = PAPER_AUC[rate].get(paper_key)
+        paper_drop = None if paper_auc is None else PAPER_AUC[rate]["no loss"] - paper_auc
+        out.append(
+            {
+                "mechanism": mechanism,
+                "window": window,
+                "k_factor": k,
+                "data_rate_mbps": rate,
+                "auc": interval_dict(metric_ci("auc", [value(m, "auc") for m in members])),
+                "acc": interval_dict(metric_ci("acc", [value(m, "acc") for m in members])),
+                "acc_never_fire": interval_dict(
+                    mean_ci([value(m, "acc_never_fire") for m in members])
+                ),
+                "auc_drop": interval_dict(mean_ci(drops)),
+                "loss_ratio": interval_dict(mean_ci([m["loss_ratio"] for m in members])),
+                "paper_auc": paper_auc,
+                "paper_acc": PAPER_ACC[rate].get(paper_key),
+                "paper_auc_drop": paper_drop,
+            }
+        )
+    return out
+
+
+def short(cell: dict[str, float] | None, digits: int = 3) -> str:
+    """``mean ±half-width`` of an interval dict (``n/a`` when undefined)."""
+    if cell is None or cell["n"] == 0 or not math.isfinite(cell["mean"]):
+        return "n/a"
+    text = f"{cell['mean']:.{digits}f}"
+    if math.isfinite(cell["low"]) and math.isfinite(cell["high"]):
+        text += f" ±{(cell['high'] - cell['low']) / 2:.{digits}f}"
+    return text
+
+
+def markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A GitHub-flavoured Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines.extend("| " + " | ".join(row) + " |" for row in rows)
+    return "\n".join(lines) + "\n"
+
+
+def loss_markdown(table: Sequence[dict[str, Any]]) -> str:
+    """The packet-loss tables, one per convention, and the K = 0 / K = 3 ratios."""
+    parts = []
+    by = {(r["convention"], r["k_factor"], r["data_rate_mbps"]): r for r in table}
+    for convention in CONVENTIONS:
+        rows = []
+        for k in K_VALUES:
+            cells = [f"{k:g} (K_eff {effective_k(k, convention):.3g})"]
+            for rate in RATES:
+                r = by.get((convention, k, rate))
+                cells.append(
+                    "n/a"
+                    if r is None
+                    else f"{r['packet_loss_ratio']:.4f} [{r['low']:.4f}, {r['high']:.4f}] "
+                    f"({r['lost']}/{r['sent']})"
+                )
+            cells.extend(f"{PAPER_PLR[rate][k]:.4f}" for rate in RATES)
+            rows.append(cells)
+        ratio = ["K = 0 / K = 3"]
+        for rate in RATES:
+            r0, r3 = by.get((convention, 0.0, rate)), by.get((convention, 3.0, rate))
+            if r0 is None or r3 is None or r3["lost"] == 0:
+                ratio.append("n/a")
+            else:
+                ratio.append(f"{r0['packet_loss_ratio'] / r3['packet_loss_ratio']:.2f}")
+        ratio.extend(f"{PAPER_PLR[rate][0.0] / PAPER_PLR[rate][3.0]:.1f}" for rate in RATES)
+        rows.append(ratio)
+        bound = deep_fade_ratio_bound(convention)
+        parts.append(
+            f"**K read as `{convention}`** (deep-fade bound on the K = 0 / K = 3 ratio: "
+            f"{bound:.3g})\n\n"
+            + markdown(
+                ["K", "18 Mbps (ours)", "27 Mbps (ours)", "18 Mbps (paper)", "27 Mbps (paper)"],
+                rows,
+            )
+        )
+    return "\n".join(parts)
+
+
+def roc_markdown(table: Sequence[dict[str, Any]], windows: Sequence[int]) -> str:
+    """AUC, paired AUC drop and ACC per rate: one column per mechanism (and window for ACC)."""
+    by = {(r["mechanism"], r["window"], r["k_factor"], r["data_rate_mbps"]): r for r in table}
+    parts = []
+    ks = ["no loss", *(f"{k:g}" for k in K_VALUES)]
+    for rate in RATES:
+        auc_rows, drop_rows, acc_rows = [], [], []
+        for k in ks:
+            paper_key: str | float = k if k == "no loss" else float(k)
+            mechs = ("no loss",) if k == "no loss" else MECHANISMS
+            cells = [by.get((m, 0, k, rate)) for m in mechs]
+            loss = next((c for c in cells if c is not None), None)
+            auc = [
+                k,
+                short(loss["loss_ratio"]) if loss else "n/a",
+                f"{PAPER_AUC[rate][paper_key]:.4f}",
+            ]
+            auc += [short(c["auc"]) if c else "n/a" for c in cells] * (4 if k == "no loss" else 1)
+            auc_rows.append(auc)
+            if k != "no loss":
+                paper_drop = PAPER_AUC[rate]["no loss"] - PAPER_AUC[rate][paper_key]
+                drop_rows.append(
+                    [k, f"{paper_drop:.3f}"] + [short(c["auc_drop"]) if c else "n/a" for c in cells]
+                )
+            acc = [k, f"{PAPER_ACC[rate][paper_key]:.4f}"]
+            for m in ("hold", "zero_observation"):
+                for w in windows:
+                    c = by.get(("no loss" if k == "no loss" else m, w, k, rate))
+                    acc.append(short(c["acc"]) if c else "n/a")
+            never = by.get(("no loss" if k == "no loss" else "hold", windows[-1], k, rate))
+            acc.append(short(never["acc_never_fire"]) if never else "n/a")
+            acc_rows.append(acc)
+        names = ["hold", "drop", "zero", "zero-observation feed"]
+        parts.append(
+            f"**AUC, {rate} Mbps** (whole run)\n\n"
+            + markdown(["K", "loss ratio", "paper", *names], auc_rows)
+            + f"\n**AUC drop from no loss, {rate} Mbps** (paired by seed)\n\n"
+            + markdown(["K", "paper", *names], drop_rows)
+            + f"\n**ACC, {rate} Mbps** (at the paper's threshold rule; windows in samples)\n\n"
+            + markdown(
+                [
+                    "K",
+                    "paper",
+                    *(f"hold, {w or 'all'}" for w in windows),
+                    *(f"zero-obs., {w or 'all'}" for w in windows),
+                    f"never-fire, {windows[-1]}",
+                ],
+                acc_rows,
+            )
+        )
+    return "\n".join(parts)
+
+
+def write_reproduction(
+    sweep_dir: str | Path, windows: Sequence[int] = DEFAULT_WINDOWS
+) -> tuple[Path, Path]:
+    """Write ``reproduction.json`` and ``reproduction.md`` into ``sweep_dir``; their paths."""
+    root = Path(sweep_dir)
+    runs = load_runs(root)
+    losses = loss_table(runs, "follower", "leader")
+    roc = roc_table(detection_rows(runs, windows))
+    data = {"packet_loss": losses, "roc": roc, "windows": list(windows)}
+    json_path, md_path = root / "reproduction.json", root / "reproduction.md"
+    atomic_write_text(
+        json_path, json.dumps(clean(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    )
+    text = (
+        f"# The paper's tables, mechanism by mechanism ({root.name})\n\n"
+        "Mean ±half-width of the 95 % interval over seeds (logit-scale t for AUC and ACC, t for "
+        "differences); losses pooled over seeds with the exact Poisson interval.\n\n"
+        "## Packet-loss ratio: distance study, 20 dBm, leader → follower\n\n"
+        + loss_markdown(losses)
+        + "\n## ROC features: emergency stop, 4 dBm, follower's view of the leader\n\n"
+        + roc_markdown(roc, windows)
+    )
+    atomic_write_text(md_path, text)
+    return json_path, md_path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m cosim.sweep.reproduction SWEEP_DIR``; exit 2 with one line on bad input."""
+    parser = argparse.ArgumentParser(prog="python -m cosim.sweep.reproduction")
+    parser.add_argument("sweep_dir", type=Path, help="a finished paper_reproduction sweep")
+    args = parser.parse_args(argv)
+    try:
+        paths = write_reproduction(args.sweep_dir)
+    except CosimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
