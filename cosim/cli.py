@@ -159,7 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="the checked model's stage (default: inferred from its methods)",
     )
     add_export_command(sub, verbose)
-    add_score_command(sub, verbose)
+    from cosim.awareness.score_command import add_score_command
+
+    add_score_command(sub, verbose, out_dir)
     return parser
 
 
@@ -208,72 +210,6 @@ def run_export_command(args: argparse.Namespace) -> int:
     from cosim.export import export_one_movement
 
     target = export_one_movement(args.run_dir, args.out)
-    print(f"wrote {target}")
-    return EXIT_OK
-
-
-def add_score_command(
-    sub: argparse._SubParsersAction[argparse.ArgumentParser], verbose: argparse.ArgumentParser
-) -> None:
-    """``cosim score RUN_DIR`` (see :mod:`cosim.awareness.rescore`)."""
-    score = sub.add_parser(
-        "score",
-        help="re-score a finished run's records under every lost-sample policy, threshold "
-        "and window, without re-simulating",
-        parents=[verbose],
-    )
-    score.add_argument("run_dir", type=Path, help="a finished cosim run directory")
-    score.add_argument(
-        "--out", type=out_dir, help="new file to write (default: RUN_DIR/scores.json, or -N)"
-    )
-    score.add_argument(
-        "--policy",
-        dest="policies",
-        action="append",
-        default=[],
-        help="hold, drop or zero (repeatable; default: all three)",
-    )
-    score.add_argument(
-        "--threshold",
-        dest="thresholds",
-        action="append",
-        default=[],
-        help="'run' (the run's own thresholds) or a θ in [0, 1] (repeatable; default: run)",
-    )
-    score.add_argument(
-        "--window",
-        dest="windows",
-        action="append",
-        default=[],
-        metavar="SAMPLES",
-        help="samples scored around the abnormal interval, 0 = whole run (repeatable; "
-        "default: 0, 806 and 1611)",
-    )
-
-
-def run_score_command(args: argparse.Namespace) -> int:
-    """``cosim score``: one file written, its path printed."""
-    from cosim.awareness.rescore import (
-        DEFAULT_WINDOWS,
-        RUN_THRESHOLDS,
-        ScoreError,
-        parse_threshold,
-        score_run,
-    )
-
-    windows: list[int] = []
-    for text in args.windows:
-        try:
-            windows.append(int(text))
-        except ValueError:
-            raise ScoreError(f"--window: expected an integer ≥ 0, got {text!r}") from None
-    target = score_run(
-        args.run_dir,
-        args.out,
-        policies=args.policies or None,
-        thresholds=[parse_threshold(t) for t in args.thresholds] or [RUN_THRESHOLDS],
-        windows=windows or DEFAULT_WINDOWS,
-    )
     print(f"wrote {target}")
     return EXIT_OK
 
@@ -384,7 +320,10 @@ def dispatch(args: argparse.Namespace) -> int:
     if args.command == "export":
         return run_export_command(args)
     if args.command == "score":
-        return run_score_command(args)
+        from cosim.awareness.score_command import score_from_args
+
+        print(f"wrote {score_from_args(args)}")
+        return EXIT_OK
     if args.command == "validate" and api.is_sweep_file(args.scenario):
         print(api.validate_sweep(args.scenario, args.overrides))
         return EXIT_OK

@@ -1,8 +1,8 @@
 """The paper's tables, mechanism by mechanism, from a finished ``paper_reproduction`` sweep.
 
 ``python -m cosim.sweep.reproduction SWEEP_DIR`` reads the sweep's ``manifest.json`` and every
-run, and writes ``reproduction.json`` (every number) and ``reproduction.md`` (the tables quoted
-in ``docs/results.md``) into ``SWEEP_DIR``:
+run, and writes ``reproduction.json`` (every number), ``reproduction.md`` (the tables quoted
+in ``docs/results.md``) and ``auc_drop_vs_loss.png`` into ``SWEEP_DIR``:
 
 - **Packet-loss table** (the paper's Table "packet loss ratio"): the distance study's
   leader → follower losses per K convention, K and data rate, pooled over seeds, with the exact
@@ -35,29 +35,21 @@ from cosim.awareness.rescore import DEFAULT_WINDOWS, clean, read_run_records, sc
 from cosim.errors import CosimError
 from cosim.outputs.atomic import atomic_write_text
 from cosim.sweep.intervals import Interval, mean_ci, metric_ci
+from cosim.sweep.paper_values import (
+    K_VALUES,
+    PAPER_ACC,
+    PAPER_AUC,
+    PAPER_PLR,
+    RATES,
+    effective_k,
+)
+from cosim.sweep.reproduction_figure import plot_auc_drop
+from cosim.sweep.reproduction_tables import loss_markdown, roc_markdown
 
 logger = logging.getLogger(__name__)
 
-PAPER_AUC = {
-    18: {"no loss": 0.9039, 3.0: 0.86665, 2.6: 0.8444, 1.8: 0.7788, 0.0: 0.7059},
-    27: {"no loss": 0.9039, 3.0: 0.8653, 2.6: 0.8409, 1.8: 0.7743, 0.0: 0.6994},
-}
-PAPER_ACC = {
-    18: {"no loss": 0.9826, 3.0: 0.9814, 2.6: 0.9814, 1.8: 0.9764, 0.0: 0.9764},
-    27: {"no loss": 0.9826, 3.0: 0.9801, 2.6: 0.9777, 1.8: 0.9764, 0.0: 0.9764},
-}
-PAPER_PLR = {
-    18: {3.0: 0.0025, 2.6: 0.0037, 1.8: 0.0099, 0.0: 0.0310},
-    27: {3.0: 0.0037, 2.6: 0.0074, 1.8: 0.0160, 0.0: 0.0410},
-}
-"""The paper's Tables (ROC features at 18 and 27 Mbps; packet-loss ratio), as printed."""
-
-K_VALUES = (3.0, 2.6, 1.8, 0.0)
-RATES = (18, 27)
-CONVENTIONS = ("linear", "db", "amplitude")
 LOSS_REFERENCE = ""
 """The distance study is the sweep's grid (no reference)."""
-MECHANISMS = ("hold", "drop", "zero", "zero_observation")
 
 
 class ReproductionError(CosimError):
@@ -105,21 +97,6 @@ def poisson_ratio_interval(lost: int, sent: int, confidence: float = 0.95) -> tu
     low = 0.0 if lost == 0 else float(stats.chi2.ppf(alpha / 2, 2 * lost)) / 2.0
     high = float(stats.chi2.ppf(1.0 - alpha / 2, 2 * lost + 2)) / 2.0
     return low / sent, high / sent
-
-
-def effective_k(k: float, convention: str) -> float:
-    """K_eff of ``k`` read in ``convention`` (docs/channel-models.md)."""
-    if convention == "db":
-        return float(10.0 ** (k / 10.0))
-    if convention == "amplitude":
-        return k * k
-    return k
-
-
-def deep_fade_ratio_bound(convention: str) -> float:
-    """Largest K = 0 / K = 3 loss ratio i.i.d. Rician fading gives a threshold receiver."""
-    k0, k3 = effective_k(0.0, convention), effective_k(3.0, convention)
-    return (k0 + 1.0) * math.exp(-k0) / ((k3 + 1.0) * math.exp(-k3))
 
 
 def loss_table(runs: Iterable[Run], observer: str, observed: str) -> list[dict[str, Any]]:
@@ -249,115 +226,6 @@ def roc_table(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def short(cell: dict[str, float] | None, digits: int = 3) -> str:
-    """``mean ±half-width`` of an interval dict (``n/a`` when undefined)."""
-    if cell is None or cell["n"] == 0 or not math.isfinite(cell["mean"]):
-        return "n/a"
-    text = f"{cell['mean']:.{digits}f}"
-    if math.isfinite(cell["low"]) and math.isfinite(cell["high"]):
-        text += f" ±{(cell['high'] - cell['low']) / 2:.{digits}f}"
-    return text
-
-
-def markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A GitHub-flavoured Markdown table."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines.extend("| " + " | ".join(row) + " |" for row in rows)
-    return "\n".join(lines) + "\n"
-
-
-def loss_markdown(table: Sequence[dict[str, Any]]) -> str:
-    """The packet-loss tables, one per convention, and the K = 0 / K = 3 ratios."""
-    parts = []
-    by = {(r["convention"], r["k_factor"], r["data_rate_mbps"]): r for r in table}
-    for convention in CONVENTIONS:
-        rows = []
-        for k in K_VALUES:
-            cells = [f"{k:g} (K_eff {effective_k(k, convention):.3g})"]
-            for rate in RATES:
-                r = by.get((convention, k, rate))
-                cells.append(
-                    "n/a"
-                    if r is None
-                    else f"{r['packet_loss_ratio']:.4f} [{r['low']:.4f}, {r['high']:.4f}] "
-                    f"({r['lost']}/{r['sent']})"
-                )
-            cells.extend(f"{PAPER_PLR[rate][k]:.4f}" for rate in RATES)
-            rows.append(cells)
-        ratio = ["K = 0 / K = 3"]
-        for rate in RATES:
-            r0, r3 = by.get((convention, 0.0, rate)), by.get((convention, 3.0, rate))
-            if r0 is None or r3 is None or r3["lost"] == 0:
-                ratio.append("n/a")
-            else:
-                ratio.append(f"{r0['packet_loss_ratio'] / r3['packet_loss_ratio']:.2f}")
-        ratio.extend(f"{PAPER_PLR[rate][0.0] / PAPER_PLR[rate][3.0]:.1f}" for rate in RATES)
-        rows.append(ratio)
-        bound = deep_fade_ratio_bound(convention)
-        parts.append(
-            f"**K read as `{convention}`** (deep-fade bound on the K = 0 / K = 3 ratio: "
-            f"{bound:.3g})\n\n"
-            + markdown(
-                ["K", "18 Mbps (ours)", "27 Mbps (ours)", "18 Mbps (paper)", "27 Mbps (paper)"],
-                rows,
-            )
-        )
-    return "\n".join(parts)
-
-
-def roc_markdown(table: Sequence[dict[str, Any]], windows: Sequence[int]) -> str:
-    """AUC, paired AUC drop and ACC per rate: one column per mechanism (and window for ACC)."""
-    by = {(r["mechanism"], r["window"], r["k_factor"], r["data_rate_mbps"]): r for r in table}
-    parts = []
-    ks = ["no loss", *(f"{k:g}" for k in K_VALUES)]
-    for rate in RATES:
-        auc_rows, drop_rows, acc_rows = [], [], []
-        for k in ks:
-            paper_key: str | float = k if k == "no loss" else float(k)
-            mechs = ("no loss",) if k == "no loss" else MECHANISMS
-            cells = [by.get((m, 0, k, rate)) for m in mechs]
-            loss = next((c for c in cells if c is not None), None)
-            auc = [
-                k,
-                short(loss["loss_ratio"]) if loss else "n/a",
-                f"{PAPER_AUC[rate][paper_key]:.4f}",
-            ]
-            auc += [short(c["auc"]) if c else "n/a" for c in cells] * (4 if k == "no loss" else 1)
-            auc_rows.append(auc)
-            if k != "no loss":
-                paper_drop = PAPER_AUC[rate]["no loss"] - PAPER_AUC[rate][paper_key]
-                drop_rows.append(
-                    [k, f"{paper_drop:.3f}"] + [short(c["auc_drop"]) if c else "n/a" for c in cells]
-                )
-            acc = [k, f"{PAPER_ACC[rate][paper_key]:.4f}"]
-            for m in ("hold", "zero_observation"):
-                for w in windows:
-                    c = by.get(("no loss" if k == "no loss" else m, w, k, rate))
-                    acc.append(short(c["acc"]) if c else "n/a")
-            never = by.get(("no loss" if k == "no loss" else "hold", windows[-1], k, rate))
-            acc.append(short(never["acc_never_fire"]) if never else "n/a")
-            acc_rows.append(acc)
-        names = ["hold", "drop", "zero", "zero-observation feed"]
-        parts.append(
-            f"**AUC, {rate} Mbps** (whole run)\n\n"
-            + markdown(["K", "loss ratio", "paper", *names], auc_rows)
-            + f"\n**AUC drop from no loss, {rate} Mbps** (paired by seed)\n\n"
-            + markdown(["K", "paper", *names], drop_rows)
-            + f"\n**ACC, {rate} Mbps** (at the paper's threshold rule; windows in samples)\n\n"
-            + markdown(
-                [
-                    "K",
-                    "paper",
-                    *(f"hold, {w or 'all'}" for w in windows),
-                    *(f"zero-obs., {w or 'all'}" for w in windows),
-                    f"never-fire, {windows[-1]}",
-                ],
-                acc_rows,
-            )
-        )
-    return "\n".join(parts)
-
-
 def write_reproduction(
     sweep_dir: str | Path, windows: Sequence[int] = DEFAULT_WINDOWS
 ) -> tuple[Path, Path]:
@@ -381,6 +249,14 @@ def write_reproduction(
         + roc_markdown(roc, windows)
     )
     atomic_write_text(md_path, text)
+    paper = {
+        rate: {
+            k: (PAPER_PLR[rate][k], PAPER_AUC[rate]["no loss"] - PAPER_AUC[rate][k])
+            for k in K_VALUES
+        }
+        for rate in RATES
+    }
+    plot_auc_drop(roc, paper, root)
     return json_path, md_path
 
 
@@ -389,13 +265,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cosim.sweep.reproduction")
     parser.add_argument("sweep_dir", type=Path, help="a finished paper_reproduction sweep")
     args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
     try:
         paths = write_reproduction(args.sweep_dir)
     except CosimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        logger.error("error: %s", exc)
         return 2
     for path in paths:
-        print(f"wrote {path}")
+        logger.info("wrote %s", path)
     return 0
 
 

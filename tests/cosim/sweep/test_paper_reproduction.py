@@ -13,12 +13,8 @@ from scipy import stats
 from cosim.api import load_scenario
 from cosim.sweep import run_sweep
 from cosim.sweep.expand import expand
-from cosim.sweep.reproduction import (
-    deep_fade_ratio_bound,
-    effective_k,
-    main,
-    poisson_ratio_interval,
-)
+from cosim.sweep.paper_values import deep_fade_ratio_bound, effective_k
+from cosim.sweep.reproduction import main, poisson_ratio_interval
 from cosim.sweep.spec import load_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
