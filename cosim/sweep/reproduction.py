@@ -6,7 +6,7 @@ in ``docs/results.md``) and ``auc_drop_vs_loss.png`` into ``SWEEP_DIR``:
 
 - **Packet-loss table** (the paper's Table "packet loss ratio"): the distance study's
   leader → follower losses per K convention, K and data rate, pooled over seeds, with the exact
-  (Garwood) Poisson 95 % interval on the lost count; the K = 0 / K = 3 ratio against the paper's
+  (Clopper–Pearson) binomial 95 % interval; the K = 0 / K = 3 ratio against the paper's
   and against the deep-fade bound of i.i.d. Rician fading with a threshold receiver,
   ``(K0 + 1) e^(−K0) / ((K3 + 1) e^(−K3))`` for the effective K of each convention.
 - **ROC tables** (AUC and ACC per K and rate): the emergency-stop runs re-scored from their
@@ -29,12 +29,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from scipy import stats
-
 from cosim.awareness.rescore import DEFAULT_WINDOWS, clean, read_run_records, score_records
 from cosim.errors import CosimError
 from cosim.outputs.atomic import atomic_write_text
+from cosim.outputs.table_read import read_table
 from cosim.sweep.intervals import Interval, mean_ci, metric_ci
+from cosim.sweep.loss_ratio import loss_interval
 from cosim.sweep.paper_values import (
     K_VALUES,
     PAPER_ACC,
@@ -44,7 +44,7 @@ from cosim.sweep.paper_values import (
     effective_k,
 )
 from cosim.sweep.reproduction_figure import plot_auc_drop
-from cosim.sweep.reproduction_tables import loss_markdown, roc_markdown
+from cosim.sweep.reproduction_tables import distance_markdown, loss_markdown, roc_markdown
 
 logger = logging.getLogger(__name__)
 
@@ -91,16 +91,8 @@ def link_counts(summary: dict[str, Any], sender: str, receiver: str) -> tuple[in
     raise ReproductionError(f"no {sender} -> {receiver} link in the run")
 
 
-def poisson_ratio_interval(lost: int, sent: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Exact (Garwood) Poisson interval on ``lost`` events, divided by ``sent`` frames."""
-    alpha = 1.0 - confidence
-    low = 0.0 if lost == 0 else float(stats.chi2.ppf(alpha / 2, 2 * lost)) / 2.0
-    high = float(stats.chi2.ppf(1.0 - alpha / 2, 2 * lost + 2)) / 2.0
-    return low / sent, high / sent
-
-
 def loss_table(runs: Iterable[Run], observer: str, observed: str) -> list[dict[str, Any]]:
-    """The distance study's pooled loss per (convention, K, rate) with Poisson intervals."""
+    """The distance study's pooled loss per (convention, K, rate) with exact binomial intervals."""
     pooled: dict[tuple[str, float, int], list[int]] = {}
     for run in runs:
         if run.reference != LOSS_REFERENCE:
@@ -118,7 +110,7 @@ def loss_table(runs: Iterable[Run], observer: str, observed: str) -> list[dict[s
         counts[2] += 1
     rows = []
     for (convention, k, rate), (sent, lost, seeds) in sorted(pooled.items()):
-        low, high = poisson_ratio_interval(lost, sent)
+        low, high = loss_interval(lost, sent)
         rows.append(
             {
                 "convention": convention,
@@ -135,6 +127,48 @@ def loss_table(runs: Iterable[Run], observer: str, observed: str) -> list[dict[s
             }
         )
     return rows
+
+
+def distance_table(runs: Iterable[Run]) -> list[dict[str, Any]]:
+    """Losses per distance bin (both directions, pooled over seeds) of the distance study."""
+    pooled: dict[tuple[str, float, int, float, float], list[int]] = {}
+    for run in runs:
+        if run.reference != LOSS_REFERENCE:
+            continue
+        bins = read_table(run.path / "distance_bins.csv")
+        key = (
+            str(run.axes["channel.k_convention"]),
+            float(run.axes["channel.k_factor"]),
+            int(run.axes["radio.data_rate_mbps"]),
+        )
+        for lo, hi, rows, received in zip(
+            bins["distance_lo_m"],
+            bins["distance_hi_m"],
+            bins["rows"],
+            bins["received"],
+            strict=True,
+        ):
+            counts = pooled.setdefault((*key, float(lo), float(hi)), [0, 0])
+            counts[0] += int(rows)
+            counts[1] += int(rows) - int(received)
+    out = []
+    for (convention, k, rate, lo, hi), (sent, lost) in sorted(pooled.items()):
+        low, high = loss_interval(lost, sent)
+        out.append(
+            {
+                "convention": convention,
+                "k_factor": k,
+                "data_rate_mbps": rate,
+                "distance_lo_m": lo,
+                "distance_hi_m": hi,
+                "sent": sent,
+                "lost": lost,
+                "packet_loss_ratio": lost / sent if sent else math.nan,
+                "low": low,
+                "high": high,
+            }
+        )
+    return out
 
 
 def detection_rows(runs: Iterable[Run], windows: Sequence[int]) -> list[dict[str, Any]]:
@@ -233,8 +267,14 @@ def write_reproduction(
     root = Path(sweep_dir)
     runs = load_runs(root)
     losses = loss_table(runs, "follower", "leader")
+    by_distance = distance_table(runs)
     roc = roc_table(detection_rows(runs, windows))
-    data = {"packet_loss": losses, "roc": roc, "windows": list(windows)}
+    data = {
+        "packet_loss": losses,
+        "packet_loss_by_distance": by_distance,
+        "roc": roc,
+        "windows": list(windows),
+    }
     json_path, md_path = root / "reproduction.json", root / "reproduction.md"
     atomic_write_text(
         json_path, json.dumps(clean(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
@@ -242,9 +282,12 @@ def write_reproduction(
     text = (
         f"# The paper's tables, mechanism by mechanism ({root.name})\n\n"
         "Mean ±half-width of the 95 % interval over seeds (logit-scale t for AUC and ACC, t for "
-        "differences); losses pooled over seeds with the exact Poisson interval.\n\n"
+        "differences); losses pooled over seeds with the exact binomial (Clopper–Pearson) "
+        "interval; loss-ratio ratios with the Katz log interval.\n\n"
         "## Packet-loss ratio: distance study, 20 dBm, leader → follower\n\n"
         + loss_markdown(losses)
+        + "\n### By distance (25 m bins, both directions, linear K)\n\n"
+        + distance_markdown(by_distance)
         + "\n## ROC features: emergency stop, 4 dBm, follower's view of the leader\n\n"
         + roc_markdown(roc, windows)
     )

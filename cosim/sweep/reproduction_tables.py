@@ -6,6 +6,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from cosim.sweep.loss_ratio import ratio_interval
 from cosim.sweep.paper_values import (
     CONVENTIONS,
     K_VALUES,
@@ -60,7 +61,8 @@ def loss_markdown(table: Sequence[dict[str, Any]]) -> str:
             if r0 is None or r3 is None or r3["lost"] == 0:
                 ratio.append("n/a")
             else:
-                ratio.append(f"{r0['packet_loss_ratio'] / r3['packet_loss_ratio']:.2f}")
+                value, low, high = ratio_interval(r0["lost"], r0["sent"], r3["lost"], r3["sent"])
+                ratio.append(f"{value:.2f} [{low:.2f}, {high:.2f}]")
         ratio.extend(f"{PAPER_PLR[rate][0.0] / PAPER_PLR[rate][3.0]:.1f}" for rate in RATES)
         rows.append(ratio)
         bound = deep_fade_ratio_bound(convention)
@@ -126,3 +128,24 @@ def roc_markdown(table: Sequence[dict[str, Any]], windows: Sequence[int]) -> str
             )
         )
     return "\n".join(parts)
+
+
+def distance_markdown(table: Sequence[dict[str, Any]], convention: str = "linear") -> str:
+    """Loss ratio per distance bin, one row per (K, rate) of ``convention``."""
+    rows_of = [r for r in table if r["convention"] == convention]
+    bins = sorted({(r["distance_lo_m"], r["distance_hi_m"]) for r in rows_of})
+    by = {(r["k_factor"], r["data_rate_mbps"], r["distance_lo_m"]): r for r in rows_of}
+    rows = []
+    for rate in RATES:
+        for k in K_VALUES:
+            cells = [f"{k:g}", str(rate)]
+            for lo, _ in bins:
+                r = by.get((k, rate, lo))
+                cells.append(
+                    "–"
+                    if r is None or r["sent"] == 0
+                    else f"{r['packet_loss_ratio']:.3f} [{r['low']:.3f}, {r['high']:.3f}]"
+                )
+            rows.append(cells)
+    header = ["K", "Mbps", *(f"{lo:g}–{hi:g} m" for lo, hi in bins)]
+    return markdown(header, rows)

@@ -13,8 +13,9 @@ from scipy import stats
 from cosim.api import load_scenario
 from cosim.sweep import run_sweep
 from cosim.sweep.expand import expand
+from cosim.sweep.loss_ratio import loss_interval, ratio_interval
 from cosim.sweep.paper_values import deep_fade_ratio_bound, effective_k
-from cosim.sweep.reproduction import main, poisson_ratio_interval
+from cosim.sweep.reproduction import main
 from cosim.sweep.spec import load_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
@@ -62,11 +63,18 @@ def test_the_sweep_runs_the_shipped_scenarios_over_the_papers_axes() -> None:
         assert not table["awareness"]["enabled"]
 
 
-def test_poisson_interval_and_the_deep_fade_bound_against_closed_forms() -> None:
-    # Garwood limits for 10 events: 4.795, 18.39 (tabulated); no event: −ln(0.025) = 3.689
-    low, high = poisson_ratio_interval(10, 1000)
-    assert (low * 1000, high * 1000) == pytest.approx((4.7954, 18.3904), abs=1e-3)
-    assert poisson_ratio_interval(0, 100) == pytest.approx((0.0, 0.036889), abs=1e-5)
+def test_loss_interval_and_the_deep_fade_bound_against_closed_forms() -> None:
+    # exact binomial limits against scipy's own Clopper–Pearson implementation
+    for lost, sent in ((10, 1000), (0, 300), (1636, 6000), (300, 300)):
+        want = stats.binomtest(lost, sent).proportion_ci(0.95, method="exact")
+        assert loss_interval(lost, sent) == pytest.approx((want.low, want.high), abs=1e-9)
+    # Katz: log ratio ± z·sqrt(1/a − 1/n + 1/b − 1/m); equal samples give ratio 1 inside
+    ratio, low, high = ratio_interval(100, 1000, 10, 1000)
+    se = math.sqrt(1 / 100 - 1 / 1000 + 1 / 10 - 1 / 1000)
+    assert (ratio, low, high) == pytest.approx(
+        (10.0, 10 * math.exp(-1.96 * se), 10 * math.exp(1.96 * se)), rel=1e-3
+    )
+    assert math.isnan(ratio_interval(0, 10, 3, 10)[0])
     # the bound is the ratio of Rician outage CDFs (scipy's non-central χ²) as the margin grows
     for convention, bound in (("linear", math.exp(3) / 4), ("db", None), ("amplitude", None)):
         k0, k3 = effective_k(0.0, convention), effective_k(3.0, convention)
