@@ -11,16 +11,18 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.ticker import NullFormatter
 
 from cosim.outputs.atomic import atomic_write_bytes
 
 FIGURE = "auc_drop_vs_loss.png"
 STYLES = {
-    "hold": ("o", "-", "tab:blue"),
-    "drop": ("s", "--", "tab:green"),
-    "zero": ("^", ":", "tab:orange"),
-    "zero_observation": ("D", "-.", "tab:red"),
+    "hold": ("o", "-", "tab:blue", 10),
+    "drop": ("s", "--", "tab:green", 5),
+    "zero": ("^", ":", "tab:orange", 7),
+    "zero_observation": ("D", "-.", "tab:red", 7),
 }
+"""Marker, line, colour, size: hold and drop coincide, so hold's circle rings drop's square."""
 LABELS = {
     "hold": "hold last θ",
     "drop": "drop lost samples",
@@ -44,7 +46,7 @@ def plot_auc_drop(
     """
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     for ax, rate in zip(axes, sorted(paper), strict=True):
-        for mechanism, (marker, line, colour) in STYLES.items():
+        for mechanism, (marker, line, colour, size) in STYLES.items():
             rows = [
                 r
                 for r in roc
@@ -66,6 +68,7 @@ def plot_auc_drop(
                 color=colour,
                 capsize=3,
                 markerfacecolor="none",
+                markersize=size,
                 label=LABELS[mechanism],
             )
         points = sorted(paper[rate].values())
@@ -79,6 +82,7 @@ def plot_auc_drop(
             label="paper (its loss table, its ROC tables)",
         )
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("packet-loss ratio, leader → follower")
         ax.set_title(f"{rate} Mbps")
         ax.axhline(0.0, color="grey", linewidth=0.6)
