@@ -56,24 +56,33 @@ def m2m_autocorrelation(
 def _step(
     links: LinkBatch, rows: LinkRows, doppler_hz: float | None
 ) -> tuple[FloatArray, FloatArray]:
-    """Advance the diffuse gain ``g`` of the links to ``links.time_s``; its (re, im)."""
+    """Advance the diffuse gain ``g`` of the links to ``links.time_s``; its (re, im).
+
+    A link never stored (``rows.fresh``, its time NaN) takes ρ = 0: ``g = w``, a fresh CN(0, 1).
+    The returned arrays are views of ``rows.values``, already stored.
+    """
     values = rows.values
     w = rows.normals()
-    last = values[2]
-    new = np.isnan(last)
-    tau = links.time_s - last
-    tau[new] = 0.0
+    tau = links.time_s - values[2]
     if doppler_hz is not None:
-        rho = j0((2.0 * np.pi * doppler_hz) * tau)
+        rho = j0(tau * (2.0 * np.pi * doppler_hz))
     else:
         scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS
-        rho = j0((scale * links.tx_speed_mps) * tau) * j0(scale * links.rx_speed_mps * tau)
-    rho[new] = 0.0
-    innovation = np.sqrt(1.0 - rho * rho)
-    re = np.where(new, 0.0, values[0]) * rho + innovation * w.real
-    im = np.where(new, 0.0, values[1]) * rho + innovation * w.imag
-    values[0] = re
-    values[1] = im
+        rho = j0(tau * (scale * links.tx_speed_mps))
+        rho *= j0(tau * (links.rx_speed_mps * scale))
+    if rows.fresh:
+        new = np.isnan(tau)
+        rho[new] = 0.0
+        values[:2, new] = 0.0
+    innovation = rho * rho
+    np.subtract(1.0, innovation, out=innovation)
+    np.sqrt(innovation, out=innovation)
+    re = values[0]
+    re *= rho
+    re += innovation * w.real
+    im = values[1]
+    im *= rho
+    im += innovation * w.imag
     values[2] = links.time_s
     rows.store(values)
     return re, im
@@ -137,8 +146,15 @@ class CorrelatedRicianFading:
 
     def link_power_gain(self, links: LinkBatch, rows: LinkRows) -> FloatArray:
         """ζ = |√(K/(K+1)) e^{jφ} + √(1/(K+1)) g|² per link, shape (n,)."""
-        re, im = _step(links, rows, self.doppler_hz)
+        g_re, g_im = _step(links, rows, self.doppler_hz)
         phase = links.distance_m * (-2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS)
-        re = self._los * np.cos(phase) + self._diffuse * re
-        im = self._los * np.sin(phase) + self._diffuse * im
-        return re * re + im * im
+        re = np.cos(phase)
+        re *= self._los
+        re += self._diffuse * g_re
+        im = np.sin(phase, out=phase)
+        im *= self._los
+        im += self._diffuse * g_im
+        re *= re
+        im *= im
+        re += im
+        return re

@@ -8,6 +8,7 @@ naming the model, the stage and what was wrong.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -62,7 +63,7 @@ def checked(
         )
     # one reduction on the good path: a NaN or ±inf anywhere makes the sum non-finite (a sum
     # of finite gains or dB values cannot overflow)
-    if not np.isfinite(arr.sum()):
+    if not math.isfinite(arr.sum()):
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         example = arr[~np.isfinite(arr)][0]
         raise ChannelStageError(

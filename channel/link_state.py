@@ -9,25 +9,31 @@ Links are keyed by integer vehicle keys (:func:`vehicle_key` of a vehicle's id),
 array slot, so a vehicle that enters or leaves does not shift anyone's state or draws. Keys
 get a dense slot on first sight; fields live in ``(n_fields, cap, cap)`` arrays that double
 when a new vehicle arrives (8 B × fields per directed link: 600 vehicles and 4 fields take
-11.5 MB).
+11.5 MB). A reciprocal state keeps both ``(a, b)`` and ``(b, a)`` of a pair equal (it writes
+both), so that every call reads one contiguous row, whichever end transmits. Receiver keys map
+to slots by one ``searchsorted`` on the sorted known keys, so a call with any subset of
+receivers (the candidates of a frame) costs a few array operations, not a dict lookup per
+link; passing the same array object again skips even that.
 
 The counter of a draw is the number of earlier updates of the transmitter in this state (its
 frame number, for a stage called once per frame): unique per link and update, and a property
 of the transmitter alone, so a link's draws do not depend on which other links were
 evaluated. That shared counter lets the draws of one transmitter be generated in blocks of
-many frames at once, which is what makes them cheap (one Philox call per block, not per frame).
+many frames at once, which is what makes them cheap (one vectorised hash per block, not per
+frame). When a call asks for far fewer receivers than the vehicles seen (``DIRECT_MARGIN``),
+its draws are hashed directly instead: a block would hash every vehicle seen. Both give the
+same numbers (a draw's value is fixed by its address).
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable, Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from channel.counter_rng import complex_normal_block, link_keys
+from channel.counter_rng import complex_normal_block, complex_normals, link_keys
 from channel.errors import ChannelParameterError
 
 FloatArray = NDArray[np.float64]
@@ -68,6 +74,10 @@ def vehicle_keys(vehicle_ids: Iterable[str]) -> KeyArray:
     return keys
 
 
+DIRECT_MARGIN: int = 256
+"""A call for ``n`` receivers hashes its draws directly when ``n`` < vehicles seen − this."""
+
+
 class LinkRows:
     """The links of one call: their stored fields, this update's draws, and the write-back.
 
@@ -75,17 +85,28 @@ class LinkRows:
     ----------
     values : ndarray, shape (n_fields, n)
         Stored fields of the links (a copy), NaN for a link never stored.
+    fresh : bool
+        Whether some of these links have never been stored (so some ``values`` are NaN).
+        False guarantees that none is: a model may then skip its first-update branch.
     """
 
-    __slots__ = ("_draws", "_state", "_where", "values")
+    __slots__ = ("_cols", "_draws", "_state", "_tx", "fresh", "values")
 
     def __init__(
-        self, state: LinkState, where: tuple[Any, ...], draws: NDArray[np.complex128]
+        self,
+        state: LinkState,
+        tx: int,
+        cols: slice | IntArray,
+        draws: NDArray[np.complex128],
+        fresh: bool,
     ) -> None:
         self._state = state
-        self._where = where
+        self._tx = tx
+        self._cols = cols
         self._draws = draws
-        self.values: FloatArray = np.array(state._data[(slice(None), *where)])
+        self.fresh = fresh
+        picked = state._data[:, tx, cols]
+        self.values: FloatArray = picked.copy() if isinstance(cols, slice) else picked
 
     def normals(self) -> NDArray[np.complex128]:
         """This update's circular complex normals ``w ~ CN(0, 1)``, shape (n,) (read-only)."""
@@ -93,7 +114,7 @@ class LinkRows:
 
     def store(self, values: FloatArray) -> None:
         """Write the links' new fields, shape (n_fields, n)."""
-        self._state._data[(slice(None), *self._where)] = values
+        self._state._store(self._tx, self._cols, values, self.fresh)
 
 
 class LinkState:
@@ -108,7 +129,7 @@ class LinkState:
     stream : int
         Distinguishes the stages sharing a seed.
     reciprocal : bool
-        Keep one entry per unordered pair (both directions read and write it).
+        Keep one value per unordered pair (both directions read and write it).
     draws_per_block : int
         See :data:`DRAWS_PER_BLOCK`.
     """
@@ -128,83 +149,115 @@ class LinkState:
         self._per_block = max(1, int(draws_per_block))
         self._slot: dict[int, int] = {}
         self._keys: list[int] = []
+        self._sorted_keys: KeyArray = np.zeros(0, dtype=np.int64)
+        self._sorted_slots: IntArray = np.zeros(0, dtype=np.intp)
         self._data = np.full((len(self.fields), 0, 0), np.nan)
-        self._updates: dict[int, int] = {}
-        """Transmitter slot → number of its updates so far (the next draw counter)."""
-        self._blocks: dict[int, tuple[int, NDArray[np.complex128]]] = {}
-        """Transmitter slot → (counter of row 0, complex normals (rows, known slots))."""
-        self._last_rx: KeyArray | None = None
-        self._last_rx_given: KeyArray | None = None
-        """The array object last passed: the same object again is taken as the same keys."""
-        self._last_slots: IntArray = np.zeros(0, dtype=np.intp)
-        self._last_where: dict[int, tuple[Any, ...]] = {}
-        self._last_slice: slice | None = None
-        """``slice(0, n)`` when the last receivers' slots are exactly ``0 .. n-1``."""
+        self._known = np.zeros((0, 0), dtype=bool)
+        """Links (or pairs) stored at least once."""
+        self._updates: list[int] = []
+        """Per transmitter slot: number of its updates so far (the next draw counter)."""
+        self._blocks: list[tuple[int, NDArray[np.complex128]] | None] = []
+        """Per transmitter slot: (counter of row 0, complex normals (rows, slots seen))."""
+        self._link_keys: list[NDArray[np.uint64] | None] = []
+        """Per transmitter slot: the keys of its links to the slots seen (for direct draws)."""
+        self._complete: list[object] = []
+        """Per transmitter slot: the columns object of a call whose links were all stored."""
+        self._last_given: KeyArray | None = None
+        self._last_keys: KeyArray | None = None
+        self._last_cols: slice | IntArray = np.zeros(0, dtype=np.intp)
+        """Columns of the last receivers: ``slice(0, n)`` when their slots are ``0 .. n-1``."""
 
     def __len__(self) -> int:
         """Number of vehicles seen."""
         return len(self._keys)
 
-    def _slots(self, keys: KeyArray) -> IntArray:
-        if keys is self._last_rx_given:
-            return self._last_slots
-        last = self._last_rx
-        if last is not None and np.array_equal(keys, last):
-            self._last_rx_given = keys
-            return self._last_slots
-        found = self._slot
-        slots = np.empty(keys.shape[0], dtype=np.intp)
-        for i, k in enumerate(keys.tolist()):
-            s = found.get(k)
-            if s is None:
-                s = self._add(k)
-            slots[i] = s
-        self._last_rx = keys.copy()
-        self._last_rx_given = keys
-        self._last_slots = slots
-        n = slots.shape[0]
-        contiguous = n > 0 and slots[0] == 0 and bool(np.all(np.diff(slots) == 1))
-        self._last_slice = slice(0, n) if contiguous else None
-        self._last_where = {}
-        return slots
+    def _columns(self, keys: KeyArray) -> slice | IntArray:
+        if keys is self._last_given:
+            return self._last_cols
+        last = self._last_keys
+        if last is not None and last.shape == keys.shape and np.array_equal(keys, last):
+            self._last_given = keys
+            return self._last_cols
+        n = keys.shape[0]
+        sorted_keys = self._sorted_keys
+        where = np.searchsorted(sorted_keys, keys)
+        np.minimum(where, max(sorted_keys.shape[0] - 1, 0), out=where)
+        if sorted_keys.shape[0] and bool(np.all(sorted_keys[where] == keys)):
+            slots = self._sorted_slots[where]
+        else:
+            slots = np.array([self._slot_of(k) for k in keys.tolist()], dtype=np.intp)
+            self._index_keys()
+        cols: slice | IntArray = slots
+        if n and slots[0] == 0 and slots[-1] == n - 1 and bool(np.all(np.diff(slots) == 1)):
+            cols = slice(0, n)
+        self._last_keys = keys.copy()
+        self._last_given = keys
+        self._last_cols = cols
+        return cols
+
+    def _index_keys(self) -> None:
+        keys = np.asarray(self._keys, dtype=np.int64)
+        order = np.argsort(keys, kind="stable")
+        self._sorted_keys = keys[order]
+        self._sorted_slots = order.astype(np.intp)
+
+    def _slot_of(self, key: int) -> int:
+        s = self._slot.get(key)
+        return self._add(key) if s is None else s
 
     def _add(self, key: int) -> int:
         s = len(self._keys)
         self._slot[key] = s
         self._keys.append(key)
+        self._updates.append(0)
+        self._blocks.append(None)
+        self._link_keys.append(None)
+        self._complete.append(None)
         cap = self._data.shape[1]
         if s >= cap:
             new_cap = max(8, 2 * cap)
             grown = np.full((len(self.fields), new_cap, new_cap), np.nan)
             grown[:, :cap, :cap] = self._data
             self._data = grown
+            known = np.zeros((new_cap, new_cap), dtype=bool)
+            known[:cap, :cap] = self._known
+            self._known = known
         return s
 
-    def _where(self, tx: int, rx: IntArray) -> tuple[Any, ...]:
-        where = self._last_where.get(tx)
-        if where is None:
-            columns = self._last_slice if rx is self._last_slots else None
+    def _store(self, tx: int, cols: slice | IntArray, values: FloatArray, fresh: bool) -> None:
+        data = self._data
+        data[:, tx, cols] = values
+        if self.reciprocal:
+            data[:, cols, tx] = values
+        if fresh:
+            self._known[tx, cols] = True
             if self.reciprocal:
-                where = (np.minimum(rx, tx), np.maximum(rx, tx))
-            elif columns is not None:
-                where = (tx, columns)
-            else:
-                where = (tx, rx)
-            self._last_where[tx] = where
-        return where
+                self._known[cols, tx] = True
+            self._complete[tx] = cols
 
-    def _draw(self, tx: int, tx_key: int, rx: IntArray) -> NDArray[np.complex128]:
-        count = self._updates.get(tx, 0)
-        self._updates[tx] = count + 1
-        block = self._blocks.get(tx)
-        known = len(self._keys)
-        if block is None or count - block[0] >= block[1].shape[0] or block[1].shape[1] < known:
-            rows = max(1, self._per_block // known)
+    def _tx_link_keys(self, tx: int, tx_key: int) -> NDArray[np.uint64]:
+        keys = self._link_keys[tx]
+        if keys is None or keys.shape[0] < len(self._keys):
             keys = link_keys(self.seed, self.stream, tx_key, np.asarray(self._keys, np.int64))
-            block = (count, complex_normal_block(keys, count, rows))
-            self._blocks[tx] = block
-        columns = self._last_slice if rx is self._last_slots else None
-        return block[1][count - block[0], rx if columns is None else columns]
+            self._link_keys[tx] = keys
+        return keys
+
+    def _draw(self, tx: int, tx_key: int, cols: slice | IntArray, n: int) -> NDArray[np.complex128]:
+        count = self._updates[tx]
+        self._updates[tx] = count + 1
+        seen = len(self._keys)
+        block = self._blocks[tx]
+        if block is not None and count - block[0] < block[1].shape[0] and block[1].shape[1] >= seen:
+            return block[1][count - block[0], cols]
+        keys = self._tx_link_keys(tx, tx_key)
+        if n < seen - DIRECT_MARGIN:
+            self._blocks[tx] = None
+            return complex_normals(keys[cols], count)
+        rows = max(1, self._per_block // seen)
+        drawn = complex_normal_block(keys, count, rows)
+        drawn.flags.writeable = False
+        self._blocks[tx] = (count, drawn)
+        return drawn[0, cols]
 
     def rows(self, tx_key: int, rx_keys: KeyArray) -> LinkRows:
         """The links ``tx_key → rx_keys`` for one update (advances the transmitter's counter).
@@ -214,16 +267,27 @@ class LinkState:
         tx_key : int
             Key of the transmitter.
         rx_keys : ndarray of int64, shape (n,)
-            Keys of the receivers (distinct). Passing the same array object again is taken to
-            mean the same keys (so do not change a keys array in place between calls).
+            Keys of the receivers (distinct; any subset of the vehicles, in any order). Passing
+            the same array object again is taken to mean the same keys (so do not change a
+            keys array in place between calls).
 
         Returns
         -------
         LinkRows
         """
-        rx = self._slots(np.asarray(rx_keys, dtype=np.int64))
-        tx = self._slot.get(int(tx_key))
+        keys = rx_keys if type(rx_keys) is np.ndarray else np.asarray(rx_keys, dtype=np.int64)
+        if keys.dtype != np.int64:
+            keys = keys.astype(np.int64)
+        cols = self._columns(keys)
+        key = int(tx_key)
+        tx = self._slot.get(key)
         if tx is None:
-            tx = self._add(int(tx_key))
-        where = self._where(tx, rx)
-        return LinkRows(self, where, self._draw(tx, int(tx_key), rx))
+            tx = self._add(key)
+            self._index_keys()
+        if self._complete[tx] is cols:
+            fresh = False
+        else:
+            fresh = not bool(self._known[tx, cols].all())
+            if not fresh:
+                self._complete[tx] = cols
+        return LinkRows(self, tx, cols, self._draw(tx, key, cols, keys.shape[0]), fresh)

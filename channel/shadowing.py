@@ -73,12 +73,14 @@ class LogNormalShadowing:
         """Shadowing S (dB) per link, shape (n,) (see the module docstring)."""
         values = rows.values
         travelled = links.rx_travelled_m + links.tx_travelled_m
-        moved = travelled - values[1]
         s = values[0]
-        new = np.isnan(s)
-        moved[new] = np.inf
-        s[new] = 0.0
-        rho = np.exp(moved * (-1.0 / self.decorrelation_distance_m))
+        rho = travelled - values[1]
+        if rows.fresh:
+            new = np.isnan(s)
+            rho[new] = np.inf
+            s[new] = 0.0
+        rho *= -1.0 / self.decorrelation_distance_m
+        np.exp(rho, out=rho)
         s *= rho
         np.multiply(rho, rho, out=rho)
         np.subtract(1.0, rho, out=rho)
@@ -86,7 +88,6 @@ class LogNormalShadowing:
         rho *= rows.normals().real
         rho *= self.sigma_db * _SQRT2  # the real part of a CN(0, 1) draw is N(0, 1/2)
         s += rho
-        values[0] = s
         values[1] = travelled
         rows.store(values)
-        return s.copy()
+        return s

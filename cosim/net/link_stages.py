@@ -8,6 +8,7 @@ Every output is checked where it is called (:mod:`channel.guard`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -31,6 +32,7 @@ FADING_STREAM = 2
 """Stream number of a stateful fading stage's draws."""
 POST_RECEPTION_STREAM = 3
 """Stream number of the post-reception stage's draws."""
+_LN10_OVER_10 = math.log(10.0) / 10.0
 
 
 class LinkStages:
@@ -152,6 +154,7 @@ class LinkStages:
         """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
         links = self.batch(sender)
         n = self._n
+        fade_db: FloatArray | None = None
         if self._stateless is not None:
             zeta, fade_db = self._stateless.next_row(sender)
         else:
@@ -164,9 +167,11 @@ class LinkStages:
                 n,
                 non_negative=True,
             )
-            with np.errstate(divide="ignore"):
-                fade_db = 10.0 * np.log10(zeta)
         if self._shadowing is None:
+            if fade_db is None:
+                with np.errstate(divide="ignore"):
+                    fade_db = np.log10(zeta)
+                fade_db *= 10.0
             return zeta, fade_db
         shadowing, state = self._shadowing
         rows = state.rows(links.tx_key, links.rx_keys)
@@ -176,7 +181,17 @@ class LinkStages:
             call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
             n,
         )
-        return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
+        if fade_db is None:
+            with np.errstate(divide="ignore"):
+                total_db = np.log10(zeta)
+            total_db *= 10.0
+            total_db += shadow_db
+        else:
+            total_db = fade_db + shadow_db
+        # ζ·10^(S/10) as 10^(dB/10): one exponential; ζ = 0 gives −inf dB and 0 again
+        gain = total_db * _LN10_OVER_10
+        np.exp(gain, out=gain)
+        return gain, total_db
 
     @property
     def has_post_reception(self) -> bool:
