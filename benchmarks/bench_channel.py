@@ -22,6 +22,7 @@ import platform
 import sys
 import time
 from collections.abc import Callable
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -266,89 +267,114 @@ def target_lines(rows: list[dict[str, float]]) -> list[str]:
 
 
 MEMORY_N = 100
-MEMORY_FRAMES = 20_000
+MEMORY_ROUNDS = 5
+"""Rounds of the side-by-side comparison: i.i.d. and with memory alternate (A B A B …)."""
 
 
-def mean_per_call_s(fn: Callable[[], object], calls: int) -> float:
-    """Mean time of one call (s) over ``calls`` calls, after as many warm-up calls.
+def memory_chunk_calls(n_stations: int) -> int:
+    """Calls per timed chunk: one full cycle of block regenerations.
 
-    Block-drawn gains are regenerated every 81 frames of a sender; a long mean counts those
-    regenerations at their true rate (a best-of-short-repeats timer would not)."""
+    Both sources draw ``8192 // N`` frames per sender at a time (pre-drawn gains, or the
+    counter-based normals of each stage), so with the senders taking turns every block is
+    regenerated exactly once per ``N · (8192 // N)`` frames; a chunk of that length counts the
+    regenerations at their true rate.
+    """
+    return n_stations * max(1, 8192 // n_stations)
+
+
+def chunk_mean_s(fn: Callable[[], object], calls: int) -> float:
+    """Mean CPU time of one call (s) over ``calls`` consecutive calls.
+
+    CPU time of this process (``time.process_time``), not wall time: on a shared machine the
+    time other processes hold the core would otherwise count, and differently for the two
+    sources measured in turn."""
+    start = time.process_time()
     for _ in range(calls):
         fn()
-    start = time.perf_counter()
-    for _ in range(calls):
-        fn()
-    return (time.perf_counter() - start) / calls
+    return (time.process_time() - start) / calls
 
 
-def measure_memory(n_rx: int = MEMORY_N) -> dict[str, float]:
+def _memory_setup(label: str, n: int) -> tuple[Callable[[], object], Callable[[], None]]:
+    """The row and whole-frame callables of one source (``"iid"`` or ``"mem"``)."""
+    import simpy
+
+    from cosim.net.medium import Medium
+
+    setup = np.random.default_rng(1)
+    pos0 = setup.uniform(0.0, 800.0, (n, 2))
+    speeds = setup.uniform(20.0, 35.0, n)
+    env = simpy.Environment()
+    pos = [pos0.copy()]
+    rngs = [np.random.default_rng(i) for i in range(n)]
+    source: FadingDraws | LinkStages = FadingDraws(RicianFading(k_factor=K), rngs, n)
+    if label == "mem":
+        source = LinkStages(
+            CorrelatedRicianFading(k_factor=K), LogNormalShadowing(), rngs,
+            [f"v{i}" for i in range(n)], lambda env=env: env.now, F_HZ, 7,
+        )  # fmt: skip
+        source.on_motion(pos[0], speeds)
+    stages = source
+    medium = Medium(
+        env, lambda pos=pos: pos[0], FriisPathLoss(), stages, ThresholdReception(), F_HZ,
+        np.full(n, TX_DBM), rngs, [np.random.default_rng(i + n) for i in range(n)],
+    )  # fmt: skip
+    count = [0]
+
+    def row() -> object:
+        count[0] += 1
+        return stages.next_row(count[0] % n)
+
+    def frame() -> None:
+        k = count[0] = count[0] + 1
+        if k % 100 == 0:
+            pos[0] = pos0 + np.outer(speeds, [env.now, 0.0])
+            if isinstance(stages, LinkStages):
+                stages.on_motion(pos[0], speeds)
+        medium.start_transmission(medium.new_frame(k % n, FRAME_BYTES, RATE_MBPS, None))
+        env.run(until=env.now + 1e-3)
+
+    return row, frame
+
+
+def measure_memory(n_rx: int = MEMORY_N, rounds: int = MEMORY_ROUNDS) -> dict[str, Any]:
     """Per-frame cost (s) of i.i.d. Rician against correlated Rician + shadowing, side by side.
 
     ``n_rx + 1`` stations 0–800 m apart (all within the cut-off); frames cycle over the senders
     1 ms apart, and the vehicles move every 100 frames (a 0.1 s motion step at 1000 frames/s).
     *row*: the gains' row alone (the medium's ``next_row``); *medium*: a whole frame through
     the :class:`~cosim.net.medium.Medium` (start, path loss when the vehicles moved, the row,
-    carrier sense, end, the threshold decision), no frame log.
+    carrier sense, end, the threshold decision), no frame log. After one warm-up chunk each,
+    the two sources alternate chunk by chunk (A B A B …) so that a change of the machine's
+    load hits both; each round gives one ratio, and the medians are reported.
     """
-    import simpy
-
-    from cosim.net.medium import Medium
-
     n = n_rx + 1
-    setup = np.random.default_rng(1)
-    pos0 = setup.uniform(0.0, 800.0, (n, 2))
-    speeds = setup.uniform(20.0, 35.0, n)
-    out: dict[str, float] = {}
-    for label in ("iid", "mem"):
-        env = simpy.Environment()
-        pos = [pos0.copy()]
-        rngs = [np.random.default_rng(i) for i in range(n)]
-        source: FadingDraws | LinkStages = FadingDraws(RicianFading(k_factor=K), rngs, n)
-        if label == "mem":
-            source = LinkStages(
-                CorrelatedRicianFading(k_factor=K), LogNormalShadowing(), rngs,
-                [f"v{i}" for i in range(n)], lambda env=env: env.now, F_HZ, 7,
-            )  # fmt: skip
-            source.on_motion(pos[0], speeds)
-        stages = source
-        medium = Medium(
-            env, lambda pos=pos: pos[0], FriisPathLoss(), stages, ThresholdReception(), F_HZ,
-            np.full(n, TX_DBM), rngs, [np.random.default_rng(i + n) for i in range(n)],
-        )  # fmt: skip
-        count = [0]
-
-        def row(stages: FadingDraws | LinkStages = stages, count: list[int] = count) -> object:
-            count[0] += 1
-            return stages.next_row(count[0] % n)
-
-        def frame(
-            medium: Medium = medium,
-            env: simpy.Environment = env,
-            stages: FadingDraws | LinkStages = stages,
-            pos: list[np.ndarray] = pos,
-            count: list[int] = count,
-        ) -> None:
-            k = count[0] = count[0] + 1
-            if k % 100 == 0:
-                pos[0] = pos0 + np.outer(speeds, [env.now, 0.0])
-                if isinstance(stages, LinkStages):
-                    stages.on_motion(pos[0], speeds)
-            medium.start_transmission(medium.new_frame(k % n, FRAME_BYTES, RATE_MBPS, None))
-            env.run(until=env.now + 1e-3)
-
-        out[f"row_{label}"] = mean_per_call_s(row, MEMORY_FRAMES)
-        out[f"medium_{label}"] = mean_per_call_s(frame, MEMORY_FRAMES // 2)
+    calls = memory_chunk_calls(n)
+    fns = {label: _memory_setup(label, n) for label in ("iid", "mem")}
+    times: dict[str, list[float]] = {f"{w}_{lab}": [] for w in ("row", "medium") for lab in fns}
+    for which, pick in (("row", 0), ("medium", 1)):
+        for label, pair in fns.items():
+            chunk_mean_s(pair[pick], calls)  # warm-up: fills the caches and the blocks
+        for _ in range(rounds):
+            for label, pair in fns.items():
+                times[f"{which}_{label}"].append(chunk_mean_s(pair[pick], calls))
+    out: dict[str, Any] = {key: float(np.median(v)) for key, v in times.items()}
+    for which in ("row", "medium"):
+        ratios = np.divide(times[f"{which}_mem"], times[f"{which}_iid"])
+        out[f"{which}_ratios"] = ratios.tolist()
     return out
 
 
-def memory_section(r: dict[str, float]) -> str:
-    ratio_row = r["row_mem"] / r["row_iid"]
-    ratio_medium = r["medium_mem"] / r["medium_iid"]
+def memory_section(r: dict[str, Any]) -> str:
+    ratio_row = float(np.median(r["row_ratios"]))
+    ratio_medium = float(np.median(r["medium_ratios"]))
+    lo, hi = min(r["medium_ratios"]), max(r["medium_ratios"])
     added = (r["row_mem"] - r["row_iid"]) * 1e6
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     return "\n".join(
         [
-            f"**Channels with memory, N = {MEMORY_N} receivers per frame** (`measure_memory`)",
+            f"**Channels with memory, N = {MEMORY_N} receivers per frame** (`measure_memory`; "
+            f"CPU time per frame, medians of {len(r['medium_ratios'])} alternating rounds; "
+            f"load average {load:.1f} at the end)",
             "",
             "| per frame | i.i.d. Rician K=3 (µs) | correlated Rician K=3 + log-normal "
             "shadowing (µs) | ratio |",
@@ -358,13 +384,13 @@ def memory_section(r: dict[str, float]) -> str:
             f"| whole frame through the medium | {r['medium_iid'] * 1e6:.1f} "
             f"| {r['medium_mem'] * 1e6:.1f} | {ratio_medium:.2f}× |",
             "",
-            f"Target ≤ 2× the i.i.d. model per frame: {ratio_medium:.2f}× through the medium — "
-            f"{'met' if ratio_medium <= 2.0 else 'NOT met'}. The row alone costs {added:.0f} µs "
-            "more: the i.i.d. row is a view into gains pre-drawn 81 frames at a time, while the "
-            "correlated row evaluates two Bessel functions, the conditional step and the LOS "
-            "phase of every link at the frame's own lag, the shadowing update, and the "
-            "counter-based (Philox4x32-10, NumPy) draws of both stages, generated 81 frames at "
-            "a time per sender.",
+            f"Target ≤ 2× the i.i.d. model per frame: {ratio_medium:.2f}× through the medium "
+            f"(rounds {lo:.2f}–{hi:.2f}×) — {'met' if ratio_medium <= 2.0 else 'NOT met'}. "
+            f"The row alone costs {added:.0f} µs more: the i.i.d. row is a view into gains "
+            "pre-drawn 81 frames at a time, while the correlated row evaluates the Bessel "
+            "functions, the conditional step and the LOS phase of every link at the frame's own "
+            "lag, the shadowing update, and the counter-based draws of both stages (a SplitMix64 "
+            "hash per draw, 81 frames at a time per sender).",
         ]
     )
 

@@ -63,15 +63,25 @@ def _step(
     """
     values = rows.values
     w = rows.normals()
-    tau = links.time_s - values[2]
-    if doppler_hz is not None:
-        rho = j0(tau * (2.0 * np.pi * doppler_hz))
+    if rows.together and values.shape[1]:
+        # all links last updated at one time (the transmitter's previous frame): τ is a scalar
+        tau = links.time_s - float(values[2, 0])
+        if doppler_hz is not None:
+            rho = np.full(values.shape[1], float(j0(2.0 * np.pi * doppler_hz * tau)))
+        else:
+            scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS * tau
+            rho = j0(links.rx_speed_mps * scale)
+            rho *= float(j0(scale * links.tx_speed_mps))
     else:
-        scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS
-        rho = j0(tau * (scale * links.tx_speed_mps))
-        rho *= j0(tau * (links.rx_speed_mps * scale))
+        tau_s = links.time_s - values[2]
+        if doppler_hz is not None:
+            rho = j0(tau_s * (2.0 * np.pi * doppler_hz))
+        else:
+            scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS
+            rho = j0(tau_s * (scale * links.tx_speed_mps))
+            rho *= j0(tau_s * (links.rx_speed_mps * scale))
     if rows.fresh:
-        new = np.isnan(tau)
+        new = np.isnan(values[2])
         rho[new] = 0.0
         values[:2, new] = 0.0
     innovation = rho * rho

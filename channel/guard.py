@@ -63,7 +63,7 @@ def checked(
         )
     # one reduction on the good path: a NaN or ±inf anywhere makes the sum non-finite (a sum
     # of finite gains or dB values cannot overflow)
-    if not math.isfinite(arr.sum()):
+    if not math.isfinite(np.add.reduce(arr)):
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         example = arr[~np.isfinite(arr)][0]
         raise ChannelStageError(
@@ -71,14 +71,35 @@ def checked(
             model_name(model),
             f"returned {bad} non-finite value(s) of {size}, e.g. {example}",
         )
-    if non_negative and size and arr.min() < 0.0:
-        bad = int(np.count_nonzero(arr < 0.0))
-        raise ChannelStageError(
-            stage,
-            model_name(model),
-            f"returned {bad} negative power gain(s) of {size}, e.g. {arr[arr < 0.0][0]}",
-        )
+    if non_negative and size and np.minimum.reduce(arr) < 0.0:
+        _negative(stage, model, arr)
     return arr
+
+
+def _negative(stage: str, model: object, arr: FloatArray) -> None:
+    bad = int(np.count_nonzero(arr < 0.0))
+    raise ChannelStageError(
+        stage,
+        model_name(model),
+        f"returned {bad} negative power gain(s) of {arr.shape[0]}, e.g. {arr[arr < 0.0][0]}",
+    )
+
+
+def checked_gain(stage: str, model: object, values: Any, size: int) -> tuple[FloatArray, bool]:
+    """:func:`checked` with ``non_negative``, and whether every gain is > 0 (so that its dB
+    value is finite).
+
+    Raises
+    ------
+    ChannelStageError
+    """
+    arr = checked(stage, model, values, size)
+    if not size:
+        return arr, True
+    least = np.minimum.reduce(arr)
+    if least < 0.0:
+        _negative(stage, model, arr)
+    return arr, bool(least > 0.0)
 
 
 def call(stage: str, model: object, method: Callable[..., Any], *args: Any) -> Any:

@@ -88,9 +88,14 @@ class LinkRows:
     fresh : bool
         Whether some of these links have never been stored (so some ``values`` are NaN).
         False guarantees that none is: a model may then skip its first-update branch.
+    together : bool
+        Whether every ``values`` column was written by one and the same call: the previous
+        store of this transmitter, for exactly these links (never for a reciprocal state, whose
+        pairs the other end also writes). A field stored with one value per call (a time) is
+        then the same in every column.
     """
 
-    __slots__ = ("_cols", "_draws", "_state", "_tx", "fresh", "values")
+    __slots__ = ("_cols", "_draws", "_state", "_tx", "fresh", "together", "values")
 
     def __init__(
         self,
@@ -99,12 +104,14 @@ class LinkRows:
         cols: slice | IntArray,
         draws: NDArray[np.complex128],
         fresh: bool,
+        together: bool,
     ) -> None:
         self._state = state
         self._tx = tx
         self._cols = cols
         self._draws = draws
         self.fresh = fresh
+        self.together = together
         picked = state._data[:, tx, cols]
         self.values: FloatArray = picked.copy() if isinstance(cols, slice) else picked
 
@@ -162,6 +169,8 @@ class LinkState:
         """Per transmitter slot: the keys of its links to the slots seen (for direct draws)."""
         self._complete: list[object] = []
         """Per transmitter slot: the columns object of a call whose links were all stored."""
+        self._last_store: list[object] = []
+        """Per transmitter slot: the columns object of its last store."""
         self._last_given: KeyArray | None = None
         self._last_keys: KeyArray | None = None
         self._last_cols: slice | IntArray = np.zeros(0, dtype=np.intp)
@@ -213,6 +222,7 @@ class LinkState:
         self._blocks.append(None)
         self._link_keys.append(None)
         self._complete.append(None)
+        self._last_store.append(None)
         cap = self._data.shape[1]
         if s >= cap:
             new_cap = max(8, 2 * cap)
@@ -227,6 +237,7 @@ class LinkState:
     def _store(self, tx: int, cols: slice | IntArray, values: FloatArray, fresh: bool) -> None:
         data = self._data
         data[:, tx, cols] = values
+        self._last_store[tx] = cols
         if self.reciprocal:
             data[:, cols, tx] = values
         if fresh:
@@ -290,4 +301,6 @@ class LinkState:
             fresh = not bool(self._known[tx, cols].all())
             if not fresh:
                 self._complete[tx] = cols
-        return LinkRows(self, tx, cols, self._draw(tx, key, cols, keys.shape[0]), fresh)
+        together = not self.reciprocal and self._last_store[tx] is cols
+        draws = self._draw(tx, key, cols, keys.shape[0])
+        return LinkRows(self, tx, cols, draws, fresh, together)

@@ -20,7 +20,7 @@ A model tells its version by its method: ``power_gain(rng, size)`` (v1) or
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Protocol, runtime_checkable
+from typing import ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,9 +31,11 @@ from channel.protocols import FadingModel, FloatArray
 KeyArray = NDArray[np.int64]
 
 
-@dataclass(frozen=True, slots=True)
-class LinkBatch:
+class LinkBatch(NamedTuple):
     """The directed links ``tx → rx_i`` of one frame, as a v2 stage sees them.
+
+    Immutable (a named tuple: one is built per frame and per stage call, and a frozen
+    dataclass costs about five times as much to build; treat the arrays as read-only too).
 
     Attributes
     ----------

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from channel.errors import ChannelStageError
 from channel.gilbert_elliott import NoPostReception, PostReceptionModel
-from channel.guard import call, checked, model_name
+from channel.guard import call, checked, checked_gain, model_name
 from channel.link_state import LinkState, vehicle_keys
 from channel.shadowing import NoShadowing
 from channel.stages import LinkBatch, ShadowingModel, is_link_fading
@@ -96,6 +96,7 @@ class LinkStages:
             state = LinkState(post_reception.state_fields, seed, POST_RECEPTION_STREAM)
             self._post = (post_reception, state)
         self._positions_m = np.zeros((n, 2))
+        self._xy_m = (np.zeros(n), np.zeros(n))
         self._speeds_mps = np.zeros(n)
         self._travelled_m = np.zeros(n)
         """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
@@ -125,6 +126,7 @@ class LinkStages:
             self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
         self._seen_motion = True
         self._positions_m = pos.copy()
+        self._xy_m = (pos[:, 0].copy(), pos[:, 1].copy())
         self._speeds_mps = speed.copy()
         self._distances = [None] * self._n
 
@@ -133,8 +135,8 @@ class LinkStages:
         dist = self._distances[sender]
         pos = self._positions_m
         if dist is None:
-            delta = pos - pos[sender]
-            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+            x, y = self._xy_m
+            dist = np.hypot(x - x[sender], y - y[sender])
             self._distances[sender] = dist
         return LinkBatch(
             time_s=float(self._clock()),
@@ -154,24 +156,16 @@ class LinkStages:
         """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
         links = self.batch(sender)
         n = self._n
-        fade_db: FloatArray | None = None
         if self._stateless is not None:
             zeta, fade_db = self._stateless.next_row(sender)
         else:
             fading, state = self._fading  # type: ignore[misc]
             rows = state.rows(links.tx_key, links.rx_keys)
-            zeta = checked(
-                "fading",
-                fading,
-                call("fading", fading, fading.link_power_gain, links, rows),
-                n,
-                non_negative=True,
+            zeta, positive = checked_gain(
+                "fading", fading, call("fading", fading, fading.link_power_gain, links, rows), n
             )
+            fade_db = _decibels(zeta, positive)
         if self._shadowing is None:
-            if fade_db is None:
-                with np.errstate(divide="ignore"):
-                    fade_db = np.log10(zeta)
-                fade_db *= 10.0
             return zeta, fade_db
         shadowing, state = self._shadowing
         rows = state.rows(links.tx_key, links.rx_keys)
@@ -181,13 +175,11 @@ class LinkStages:
             call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
             n,
         )
-        if fade_db is None:
-            with np.errstate(divide="ignore"):
-                total_db = np.log10(zeta)
-            total_db *= 10.0
+        if self._stateless is None:
+            total_db = fade_db
             total_db += shadow_db
         else:
-            total_db = fade_db + shadow_db
+            total_db = fade_db + shadow_db  # the pre-drawn row is not ours to change
         # ζ·10^(S/10) as 10^(dB/10): one exponential; ζ = 0 gives −inf dB and 0 again
         gain = total_db * _LN10_OVER_10
         np.exp(gain, out=gain)
@@ -231,6 +223,17 @@ class LinkStages:
                 f"({receivers.shape[0]},) of bool",
             )
         return arr
+
+
+def _decibels(zeta: FloatArray, positive: bool) -> FloatArray:
+    """``10 log10 ζ`` (dB), −inf where ζ = 0 (``positive``: no ζ is 0)."""
+    if positive:
+        out = np.log10(zeta)
+    else:
+        with np.errstate(divide="ignore"):
+            out = np.log10(zeta)
+    out *= 10.0
+    return out
 
 
 def needs_link_stages(fading: object, shadowing: object, post_reception: object = None) -> bool:

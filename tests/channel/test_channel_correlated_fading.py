@@ -7,7 +7,6 @@ estimator (Z = 4.5: a false alarm below 10⁻⁵ per assertion).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -169,7 +168,7 @@ def test_frozen_channel_when_nobody_moves() -> None:
         np.zeros(2), np.zeros((N_RX, 2)), F_HZ, 0.0, np.zeros(N_RX),
     )  # fmt: skip
     first = model.link_power_gain(links, state.rows(1, RX_KEYS))
-    later = dataclasses.replace(links, time_s=5.0)
+    later = links._replace(time_s=5.0)
     np.testing.assert_array_equal(model.link_power_gain(later, state.rows(1, RX_KEYS)), first)
 
 
