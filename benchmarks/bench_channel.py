@@ -310,12 +310,12 @@ def _memory_setup(label: str, n: int) -> tuple[Callable[[], object], Callable[[]
     if label == "mem":
         source = LinkStages(
             CorrelatedRicianFading(k_factor=K), LogNormalShadowing(), rngs,
-            [f"v{i}" for i in range(n)], lambda env=env: env.now, F_HZ, 7,
+            [f"v{i}" for i in range(n)], lambda: env.now, F_HZ, 7,
         )  # fmt: skip
         source.on_motion(pos[0], speeds)
     stages = source
     medium = Medium(
-        env, lambda pos=pos: pos[0], FriisPathLoss(), stages, ThresholdReception(), F_HZ,
+        env, lambda: pos[0], FriisPathLoss(), stages, ThresholdReception(), F_HZ,
         np.full(n, TX_DBM), rngs, [np.random.default_rng(i + n) for i in range(n)],
     )  # fmt: skip
     count = [0]

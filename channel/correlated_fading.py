@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.special import j0
 
 from channel.fading import K_CONVENTIONS, effective_k_factor, k_factor_problems
@@ -53,21 +54,26 @@ def m2m_autocorrelation(
     return np.asarray(j0(t * f1_hz) * j0(t * f2_hz), dtype=np.float64)
 
 
-def _step(
-    links: LinkBatch, rows: LinkRows, doppler_hz: float | None
-) -> tuple[FloatArray, FloatArray]:
-    """Advance the diffuse gain ``g`` of the links to ``links.time_s``; its (re, im).
+def _parts(w: NDArray[np.complex128]) -> FloatArray:
+    """Real and imaginary parts of ``w`` as one (2, n) array (a view when ``w`` is contiguous)."""
+    if w.flags.c_contiguous and w.ndim == 1:
+        return np.asarray(w.view(np.float64).reshape(w.shape[0], 2).T)
+    return np.stack((w.real, w.imag))
+
+
+def _step(links: LinkBatch, rows: LinkRows, doppler_hz: float | None) -> FloatArray:
+    """Advance the diffuse gain ``g`` of the links to ``links.time_s``; (re, im), shape (2, n).
 
     A link never stored (``rows.fresh``, its time NaN) takes ρ = 0: ``g = w``, a fresh CN(0, 1).
-    The returned arrays are views of ``rows.values``, already stored.
+    The returned array is a view of ``rows.values``, already stored.
     """
     values = rows.values
-    w = rows.normals()
-    if rows.together and values.shape[1]:
+    n = values.shape[1]
+    if rows.together and n:
         # all links last updated at one time (the transmitter's previous frame): τ is a scalar
         tau = links.time_s - float(values[2, 0])
         if doppler_hz is not None:
-            rho = np.full(values.shape[1], float(j0(2.0 * np.pi * doppler_hz * tau)))
+            rho = np.full(n, float(j0(2.0 * np.pi * doppler_hz * tau)))
         else:
             scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS * tau
             rho = j0(links.rx_speed_mps * scale)
@@ -87,15 +93,12 @@ def _step(
     innovation = rho * rho
     np.subtract(1.0, innovation, out=innovation)
     np.sqrt(innovation, out=innovation)
-    re = values[0]
-    re *= rho
-    re += innovation * w.real
-    im = values[1]
-    im *= rho
-    im += innovation * w.imag
+    g = values[:2]
+    g *= rho
+    g += innovation * _parts(rows.normals())
     values[2] = links.time_s
     rows.store(values)
-    return re, im
+    return g
 
 
 @dataclass(frozen=True)
@@ -120,8 +123,9 @@ class CorrelatedRayleighFading:
 
     def link_power_gain(self, links: LinkBatch, rows: LinkRows) -> FloatArray:
         """ζ = |g|² per link, shape (n,) (see the module docstring)."""
-        re, im = _step(links, rows, self.doppler_hz)
-        return re * re + im * im
+        g = _step(links, rows, self.doppler_hz)
+        power = g * g
+        return power[0] + power[1]
 
 
 @dataclass(frozen=True)
@@ -156,15 +160,12 @@ class CorrelatedRicianFading:
 
     def link_power_gain(self, links: LinkBatch, rows: LinkRows) -> FloatArray:
         """ζ = |√(K/(K+1)) e^{jφ} + √(1/(K+1)) g|² per link, shape (n,)."""
-        g_re, g_im = _step(links, rows, self.doppler_hz)
+        g = _step(links, rows, self.doppler_hz)
         phase = links.distance_m * (-2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS)
-        re = np.cos(phase)
-        re *= self._los
-        re += self._diffuse * g_re
-        im = np.sin(phase, out=phase)
-        im *= self._los
-        im += self._diffuse * g_im
-        re *= re
-        im *= im
-        re += im
-        return re
+        h = np.empty((2, phase.shape[0]))
+        np.cos(phase, out=h[0])
+        np.sin(phase, out=h[1])
+        h *= self._los
+        h += self._diffuse * g
+        h *= h
+        return h[0] + h[1]

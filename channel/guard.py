@@ -24,6 +24,27 @@ def model_name(model: object) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
 
+def shaped(stage: str, model: object, values: Any, size: int) -> FloatArray:
+    """``values`` as a float64 array after checking its shape is ``(size,)`` (and only that:
+    the caller checks the values, e.g. with :func:`checked`).
+
+    Raises
+    ------
+    ChannelStageError
+    """
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ChannelStageError(
+            stage, model_name(model), f"returned {type(values).__name__}, not numbers: {exc}"
+        ) from exc
+    if arr.shape != (size,):
+        raise ChannelStageError(
+            stage, model_name(model), f"returned shape {arr.shape}, expected ({size},)"
+        )
+    return arr
+
+
 def checked(
     stage: str,
     model: object,
@@ -51,16 +72,7 @@ def checked(
     ------
     ChannelStageError
     """
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ChannelStageError(
-            stage, model_name(model), f"returned {type(values).__name__}, not numbers: {exc}"
-        ) from exc
-    if arr.shape != (size,):
-        raise ChannelStageError(
-            stage, model_name(model), f"returned shape {arr.shape}, expected ({size},)"
-        )
+    arr = shaped(stage, model, values, size)
     # one reduction on the good path: a NaN or ±inf anywhere makes the sum non-finite (a sum
     # of finite gains or dB values cannot overflow)
     if not math.isfinite(np.add.reduce(arr)):
@@ -83,23 +95,6 @@ def _negative(stage: str, model: object, arr: FloatArray) -> None:
         model_name(model),
         f"returned {bad} negative power gain(s) of {arr.shape[0]}, e.g. {arr[arr < 0.0][0]}",
     )
-
-
-def checked_gain(stage: str, model: object, values: Any, size: int) -> tuple[FloatArray, bool]:
-    """:func:`checked` with ``non_negative``, and whether every gain is > 0 (so that its dB
-    value is finite).
-
-    Raises
-    ------
-    ChannelStageError
-    """
-    arr = checked(stage, model, values, size)
-    if not size:
-        return arr, True
-    least = np.minimum.reduce(arr)
-    if least < 0.0:
-        _negative(stage, model, arr)
-    return arr, bool(least > 0.0)
 
 
 def call(stage: str, model: object, method: Callable[..., Any], *args: Any) -> Any:

@@ -28,6 +28,7 @@ same numbers (a draw's value is fixed by its address).
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -76,6 +77,9 @@ def vehicle_keys(vehicle_ids: Iterable[str]) -> KeyArray:
 
 DIRECT_MARGIN: int = 256
 """A call for ``n`` receivers hashes its draws directly when ``n`` < vehicles seen − this."""
+REAL_COUNTERS: int = 2**62
+"""Counters from here on serve :meth:`LinkRows.real_normals` (no update count reaches them)."""
+_SQRT2 = math.sqrt(2.0)
 
 
 class LinkRows:
@@ -84,7 +88,8 @@ class LinkRows:
     Attributes
     ----------
     values : ndarray, shape (n_fields, n)
-        Stored fields of the links (a copy), NaN for a link never stored.
+        Stored fields of the links, NaN for a link never stored. It may be a view of the state
+        (write it only to store it, then call :meth:`store`).
     fresh : bool
         Whether some of these links have never been stored (so some ``values`` are NaN).
         False guarantees that none is: a model may then skip its first-update branch.
@@ -95,33 +100,50 @@ class LinkRows:
         then the same in every column.
     """
 
-    __slots__ = ("_cols", "_draws", "_state", "_tx", "fresh", "together", "values")
+    __slots__ = ("_cols", "_count", "_key", "_n", "_state", "_tx", "fresh", "together", "values")
 
     def __init__(
         self,
         state: LinkState,
         tx: int,
+        key: int,
         cols: slice | IntArray,
-        draws: NDArray[np.complex128],
+        n: int,
+        count: int,
         fresh: bool,
         together: bool,
     ) -> None:
         self._state = state
         self._tx = tx
+        self._key = key
         self._cols = cols
-        self._draws = draws
+        self._n = n
+        self._count = count
         self.fresh = fresh
         self.together = together
-        picked = state._data[:, tx, cols]
-        self.values: FloatArray = picked.copy() if isinstance(cols, slice) else picked
+        self.values: FloatArray = state._data[:, tx, cols]
 
     def normals(self) -> NDArray[np.complex128]:
-        """This update's circular complex normals ``w ~ CN(0, 1)``, shape (n,) (read-only)."""
-        return self._draws
+        """This update's circular complex normals ``w ~ CN(0, 1)``, shape (n,) (read-only).
+
+        Draw ``k`` of a link (``k`` the transmitter's update number) is
+        ``complex_normals(key, k)`` (:mod:`channel.counter_rng`).
+        """
+        return self._state._complex(self._tx, self._key, self._cols, self._n, self._count)
+
+    def real_normals(self) -> FloatArray:
+        """This update's standard normals N(0, 1), shape (n,) (read-only), for a model that
+        needs one real number per link: half the work of :meth:`normals`.
+
+        Real draw ``k`` of a link is √2 times the real (``k`` even) or imaginary (``k`` odd)
+        part of ``complex_normals(key, REAL_COUNTERS + k // 2)``: counters no complex draw
+        uses, and the two parts of one Box–Muller pair are independent.
+        """
+        return self._state._real(self._tx, self._key, self._cols, self._n, self._count)
 
     def store(self, values: FloatArray) -> None:
         """Write the links' new fields, shape (n_fields, n)."""
-        self._state._store(self._tx, self._cols, values, self.fresh)
+        self._state._store(self._tx, self._cols, values, self.fresh, values is self.values)
 
 
 class LinkState:
@@ -165,6 +187,8 @@ class LinkState:
         """Per transmitter slot: number of its updates so far (the next draw counter)."""
         self._blocks: list[tuple[int, NDArray[np.complex128]] | None] = []
         """Per transmitter slot: (counter of row 0, complex normals (rows, slots seen))."""
+        self._real_blocks: list[tuple[int, FloatArray] | None] = []
+        """Per transmitter slot: (update of row 0, real normals (rows, slots seen))."""
         self._link_keys: list[NDArray[np.uint64] | None] = []
         """Per transmitter slot: the keys of its links to the slots seen (for direct draws)."""
         self._complete: list[object] = []
@@ -220,6 +244,7 @@ class LinkState:
         self._keys.append(key)
         self._updates.append(0)
         self._blocks.append(None)
+        self._real_blocks.append(None)
         self._link_keys.append(None)
         self._complete.append(None)
         self._last_store.append(None)
@@ -234,9 +259,12 @@ class LinkState:
             self._known = known
         return s
 
-    def _store(self, tx: int, cols: slice | IntArray, values: FloatArray, fresh: bool) -> None:
+    def _store(
+        self, tx: int, cols: slice | IntArray, values: FloatArray, fresh: bool, own: bool
+    ) -> None:
         data = self._data
-        data[:, tx, cols] = values
+        if not (own and isinstance(cols, slice)):
+            data[:, tx, cols] = values  # else ``values`` is a view of the row, written already
         self._last_store[tx] = cols
         if self.reciprocal:
             data[:, cols, tx] = values
@@ -253,22 +281,42 @@ class LinkState:
             self._link_keys[tx] = keys
         return keys
 
-    def _draw(self, tx: int, tx_key: int, cols: slice | IntArray, n: int) -> NDArray[np.complex128]:
-        count = self._updates[tx]
-        self._updates[tx] = count + 1
+    def _complex(
+        self, tx: int, tx_key: int, cols: slice | IntArray, n: int, count: int
+    ) -> NDArray[np.complex128]:
         seen = len(self._keys)
         block = self._blocks[tx]
-        if block is not None and count - block[0] < block[1].shape[0] and block[1].shape[1] >= seen:
-            return block[1][count - block[0], cols]
+        if block is not None and 0 <= count - block[0] < block[1].shape[0]:
+            if block[1].shape[1] >= seen:
+                return block[1][count - block[0], cols]
         keys = self._tx_link_keys(tx, tx_key)
         if n < seen - DIRECT_MARGIN:
-            self._blocks[tx] = None
             return complex_normals(keys[cols], count)
-        rows = max(1, self._per_block // seen)
-        drawn = complex_normal_block(keys, count, rows)
+        drawn = complex_normal_block(keys, count, max(1, self._per_block // seen))
         drawn.flags.writeable = False
         self._blocks[tx] = (count, drawn)
         return drawn[0, cols]
+
+    def _real(self, tx: int, tx_key: int, cols: slice | IntArray, n: int, count: int) -> FloatArray:
+        seen = len(self._keys)
+        block = self._real_blocks[tx]
+        if block is not None and 0 <= count - block[0] < block[1].shape[0]:
+            if block[1].shape[1] >= seen:
+                return block[1][count - block[0], cols]
+        keys = self._tx_link_keys(tx, tx_key)
+        if n < seen - DIRECT_MARGIN:
+            pair = complex_normals(keys[cols], REAL_COUNTERS + (count >> 1))
+            return (pair.imag if count & 1 else pair.real) * _SQRT2
+        start = count & ~1
+        pairs = max(1, self._per_block // (2 * seen))
+        c = complex_normal_block(keys, REAL_COUNTERS + (start >> 1), pairs)
+        both = np.empty((pairs, 2, seen))
+        np.multiply(c.real, _SQRT2, out=both[:, 0])
+        np.multiply(c.imag, _SQRT2, out=both[:, 1])
+        drawn: FloatArray = both.reshape(2 * pairs, seen)
+        drawn.flags.writeable = False
+        self._real_blocks[tx] = (start, drawn)
+        return drawn[count - start, cols]
 
     def rows(self, tx_key: int, rx_keys: KeyArray) -> LinkRows:
         """The links ``tx_key → rx_keys`` for one update (advances the transmitter's counter).
@@ -302,5 +350,6 @@ class LinkState:
             if not fresh:
                 self._complete[tx] = cols
         together = not self.reciprocal and self._last_store[tx] is cols
-        draws = self._draw(tx, key, cols, keys.shape[0])
-        return LinkRows(self, tx, cols, draws, fresh, together)
+        count = self._updates[tx]
+        self._updates[tx] = count + 1
+        return LinkRows(self, tx, key, cols, keys.shape[0], count, fresh, together)

@@ -19,7 +19,6 @@ stage's E[ζ] = 1: its linear mean is ``exp((σ ln 10 / 10)² / 2)`` (1.27 at σ
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -29,8 +28,6 @@ from channel.link_state import LinkRows
 from channel.params import Problems, param, raise_if_any, require_positive
 from channel.protocols import FloatArray
 from channel.stages import LinkBatch
-
-_SQRT2 = math.sqrt(2.0)
 
 
 @dataclass(frozen=True)
@@ -85,9 +82,9 @@ class LogNormalShadowing:
         np.multiply(rho, rho, out=rho)
         np.subtract(1.0, rho, out=rho)
         np.sqrt(rho, out=rho)
-        rho *= rows.normals().real
-        rho *= self.sigma_db * _SQRT2  # the real part of a CN(0, 1) draw is N(0, 1/2)
+        rho *= rows.real_normals()
+        rho *= self.sigma_db
         s += rho
         values[1] = travelled
         rows.store(values)
-        return s
+        return s.copy()  # values may be the state itself

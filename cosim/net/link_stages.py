@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from channel.errors import ChannelStageError
 from channel.gilbert_elliott import NoPostReception, PostReceptionModel
-from channel.guard import call, checked, checked_gain, model_name
+from channel.guard import call, checked, model_name, shaped
 from channel.link_state import LinkState, vehicle_keys
 from channel.shadowing import NoShadowing
 from channel.stages import LinkBatch, ShadowingModel, is_link_fading
@@ -153,37 +153,54 @@ class LinkStages:
         )
 
     def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
+        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each.
+
+        Every stage output is checked (:mod:`channel.guard`). With fading with memory and
+        shadowing, the good path takes two reductions for both: ``min ζ > 0`` (no NaN, no
+        negative, finite dB) and a finite sum of the dB row (no ±inf in either); anything else
+        runs the full per-stage checks, which name the stage at fault.
+        """
         links = self.batch(sender)
         n = self._n
+        shadow = self._shadowing
         if self._stateless is not None:
             zeta, fade_db = self._stateless.next_row(sender)
+            if shadow is None:
+                return zeta, fade_db
+            shadow_db = self._shadow_db(links, shadow)
+            total_db = fade_db + shadow_db  # the pre-drawn row stays as it is
         else:
             fading, state = self._fading  # type: ignore[misc]
             rows = state.rows(links.tx_key, links.rx_keys)
-            zeta, positive = checked_gain(
-                "fading", fading, call("fading", fading, fading.link_power_gain, links, rows), n
-            )
-            fade_db = _decibels(zeta, positive)
-        if self._shadowing is None:
-            return zeta, fade_db
-        shadowing, state = self._shadowing
-        rows = state.rows(links.tx_key, links.rx_keys)
-        shadow_db = checked(
-            "shadowing",
-            shadowing,
-            call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
-            n,
-        )
-        if self._stateless is None:
-            total_db = fade_db
+            out = call("fading", fading, fading.link_power_gain, links, rows)
+            zeta = shaped("fading", fading, out, n)
+            if n and np.minimum.reduce(zeta) > 0.0:
+                total_db = np.log10(zeta)
+            else:
+                zeta = checked("fading", fading, zeta, n, non_negative=True)
+                with np.errstate(divide="ignore"):
+                    total_db = np.log10(zeta)
+            total_db *= 10.0
+            if shadow is None:
+                if not math.isfinite(np.add.reduce(total_db)):
+                    checked("fading", fading, zeta, n)  # +inf gains; −inf dB of ζ = 0 is fine
+                return zeta, total_db
+            shadow_db = self._shadow_db(links, shadow)
             total_db += shadow_db
-        else:
-            total_db = fade_db + shadow_db  # the pre-drawn row is not ours to change
+        if not math.isfinite(np.add.reduce(total_db)):
+            if self._fading is not None:
+                checked("fading", self._fading[0], zeta, n, non_negative=True)
+            checked("shadowing", shadow[0], shadow_db, n)
         # ζ·10^(S/10) as 10^(dB/10): one exponential; ζ = 0 gives −inf dB and 0 again
         gain = total_db * _LN10_OVER_10
         np.exp(gain, out=gain)
         return gain, total_db
+
+    def _shadow_db(self, links: LinkBatch, shadow: tuple[ShadowingModel, LinkState]) -> FloatArray:
+        model, state = shadow
+        rows = state.rows(links.tx_key, links.rx_keys)
+        out = call("shadowing", model, model.link_shadow_db, links, rows)
+        return shaped("shadowing", model, out, self._n)
 
     @property
     def has_post_reception(self) -> bool:
@@ -223,17 +240,6 @@ class LinkStages:
                 f"({receivers.shape[0]},) of bool",
             )
         return arr
-
-
-def _decibels(zeta: FloatArray, positive: bool) -> FloatArray:
-    """``10 log10 ζ`` (dB), −inf where ζ = 0 (``positive``: no ζ is 0)."""
-    if positive:
-        out = np.log10(zeta)
-    else:
-        with np.errstate(divide="ignore"):
-            out = np.log10(zeta)
-    out *= 10.0
-    return out
 
 
 def needs_link_stages(fading: object, shadowing: object, post_reception: object = None) -> bool:
