@@ -22,8 +22,8 @@ import platform
 import sys
 import time
 from collections.abc import Callable
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -267,7 +267,7 @@ def target_lines(rows: list[dict[str, float]]) -> list[str]:
 
 
 MEMORY_N = 100
-MEMORY_ROUNDS = 5
+MEMORY_ROUNDS = 7
 """Rounds of the side-by-side comparison: i.i.d. and with memory alternate (A B A B …)."""
 
 
@@ -305,12 +305,13 @@ def _memory_setup(label: str, n: int) -> tuple[Callable[[], object], Callable[[]
     speeds = setup.uniform(20.0, 35.0, n)
     env = simpy.Environment()
     pos = [pos0.copy()]
+    clock_s = [0.0]
     rngs = [np.random.default_rng(i) for i in range(n)]
     source: FadingDraws | LinkStages = FadingDraws(RicianFading(k_factor=K), rngs, n)
     if label == "mem":
         source = LinkStages(
             CorrelatedRicianFading(k_factor=K), LogNormalShadowing(), rngs,
-            [f"v{i}" for i in range(n)], lambda: env.now, F_HZ, 7,
+            [f"v{i}" for i in range(n)], lambda: clock_s[0], F_HZ, 7,
         )  # fmt: skip
         source.on_motion(pos[0], speeds)
     stages = source
@@ -320,16 +321,23 @@ def _memory_setup(label: str, n: int) -> tuple[Callable[[], object], Callable[[]
     )  # fmt: skip
     count = [0]
 
+    def move(k: int) -> None:
+        if k % 100 == 0:
+            pos[0] = pos0 + np.outer(speeds, [clock_s[0], 0.0])
+            if isinstance(stages, LinkStages):
+                stages.on_motion(pos[0], speeds)
+
     def row() -> object:
-        count[0] += 1
-        return stages.next_row(count[0] % n)
+        # the same clock and motion as the frames (run after them: time keeps going forward)
+        k = count[0] = count[0] + 1
+        clock_s[0] += 1e-3
+        move(k)
+        return stages.next_row(k % n)
 
     def frame() -> None:
         k = count[0] = count[0] + 1
-        if k % 100 == 0:
-            pos[0] = pos0 + np.outer(speeds, [env.now, 0.0])
-            if isinstance(stages, LinkStages):
-                stages.on_motion(pos[0], speeds)
+        clock_s[0] = env.now
+        move(k)
         medium.start_transmission(medium.new_frame(k % n, FRAME_BYTES, RATE_MBPS, None))
         env.run(until=env.now + 1e-3)
 
@@ -341,23 +349,25 @@ def measure_memory(n_rx: int = MEMORY_N, rounds: int = MEMORY_ROUNDS) -> dict[st
 
     ``n_rx + 1`` stations 0–800 m apart (all within the cut-off); frames cycle over the senders
     1 ms apart, and the vehicles move every 100 frames (a 0.1 s motion step at 1000 frames/s).
-    *row*: the gains' row alone (the medium's ``next_row``); *medium*: a whole frame through
-    the :class:`~cosim.net.medium.Medium` (start, path loss when the vehicles moved, the row,
-    carrier sense, end, the threshold decision), no frame log. After one warm-up chunk each,
-    the two sources alternate chunk by chunk (A B A B …) so that a change of the machine's
-    load hits both; each round gives one ratio, and the medians are reported.
+    *medium*: a whole frame through the :class:`~cosim.net.medium.Medium` (start, path loss
+    when the vehicles moved, the row, carrier sense, end, the threshold decision), no frame
+    log; *row*: the gains' row alone (the medium's ``next_row``), with the same clock and
+    motion. After one warm-up chunk each, the two sources alternate chunk by chunk (A B A B …)
+    so that a change of the machine's load hits both. Reported: the best round of each source
+    (the least disturbed, as in the other tables) and the spread of the round-by-round ratios.
     """
     n = n_rx + 1
     calls = memory_chunk_calls(n)
     fns = {label: _memory_setup(label, n) for label in ("iid", "mem")}
     times: dict[str, list[float]] = {f"{w}_{lab}": [] for w in ("row", "medium") for lab in fns}
-    for which, pick in (("row", 0), ("medium", 1)):
-        for label, pair in fns.items():
+    for which, pick in (("medium", 1), ("row", 0)):
+        for pair in fns.values():
             chunk_mean_s(pair[pick], calls)  # warm-up: fills the caches and the blocks
         for _ in range(rounds):
             for label, pair in fns.items():
                 times[f"{which}_{label}"].append(chunk_mean_s(pair[pick], calls))
-    out: dict[str, Any] = {key: float(np.median(v)) for key, v in times.items()}
+    # best of the rounds (as the other tables here): the round least disturbed by other work
+    out: dict[str, Any] = {key: float(np.min(v)) for key, v in times.items()}
     for which in ("row", "medium"):
         ratios = np.divide(times[f"{which}_mem"], times[f"{which}_iid"])
         out[f"{which}_ratios"] = ratios.tolist()
@@ -365,15 +375,16 @@ def measure_memory(n_rx: int = MEMORY_N, rounds: int = MEMORY_ROUNDS) -> dict[st
 
 
 def memory_section(r: dict[str, Any]) -> str:
-    ratio_row = float(np.median(r["row_ratios"]))
-    ratio_medium = float(np.median(r["medium_ratios"]))
+    ratio_row = r["row_mem"] / r["row_iid"]
+    ratio_medium = r["medium_mem"] / r["medium_iid"]
+    median = float(np.median(r["medium_ratios"]))
     lo, hi = min(r["medium_ratios"]), max(r["medium_ratios"])
     added = (r["row_mem"] - r["row_iid"]) * 1e6
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     return "\n".join(
         [
             f"**Channels with memory, N = {MEMORY_N} receivers per frame** (`measure_memory`; "
-            f"CPU time per frame, medians of {len(r['medium_ratios'])} alternating rounds; "
+            f"CPU time per frame, best of {len(r['medium_ratios'])} alternating rounds; "
             f"load average {load:.1f} at the end)",
             "",
             "| per frame | i.i.d. Rician K=3 (µs) | correlated Rician K=3 + log-normal "
@@ -385,7 +396,8 @@ def memory_section(r: dict[str, Any]) -> str:
             f"| {r['medium_mem'] * 1e6:.1f} | {ratio_medium:.2f}× |",
             "",
             f"Target ≤ 2× the i.i.d. model per frame: {ratio_medium:.2f}× through the medium "
-            f"(rounds {lo:.2f}–{hi:.2f}×) — {'met' if ratio_medium <= 2.0 else 'NOT met'}. "
+            f"(round by round {lo:.2f}–{hi:.2f}×, median {median:.2f}×) — "
+            f"{'met' if ratio_medium <= 2.0 else 'NOT met'}. "
             f"The row alone costs {added:.0f} µs more: the i.i.d. row is a view into gains "
             "pre-drawn 81 frames at a time, while the correlated row evaluates the Bessel "
             "functions, the conditional step and the LOS phase of every link at the frame's own "

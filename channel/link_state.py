@@ -7,7 +7,7 @@ NaN until the model first stores them, and hands out random draws addressed by
 
 Links are keyed by integer vehicle keys (:func:`vehicle_key` of a vehicle's id), never by
 array slot, so a vehicle that enters or leaves does not shift anyone's state or draws. Keys
-get a dense slot on first sight; fields live in ``(n_fields, cap, cap)`` arrays that double
+get a dense slot on first sight; fields live in ``(cap, cap, n_fields)`` arrays that double
 when a new vehicle arrives (8 B × fields per directed link: 600 vehicles and 4 fields take
 11.5 MB). A reciprocal state keeps both ``(a, b)`` and ``(b, a)`` of a pair equal (it writes
 both), so that every call reads one contiguous row, whichever end transmits. Receiver keys map
@@ -121,7 +121,7 @@ class LinkRows:
         self._count = count
         self.fresh = fresh
         self.together = together
-        self.values: FloatArray = state._data[:, tx, cols]
+        self.values: FloatArray = state._data[tx, cols].T
 
     def normals(self) -> NDArray[np.complex128]:
         """This update's circular complex normals ``w ~ CN(0, 1)``, shape (n,) (read-only).
@@ -180,7 +180,9 @@ class LinkState:
         self._keys: list[int] = []
         self._sorted_keys: KeyArray = np.zeros(0, dtype=np.int64)
         self._sorted_slots: IntArray = np.zeros(0, dtype=np.intp)
-        self._data = np.full((len(self.fields), 0, 0), np.nan)
+        self._data = np.full((0, 0, len(self.fields)), np.nan)
+        """Fields of link (tx, rx) at ``[tx, rx, :]``: one row of a transmitter is contiguous,
+        and a reciprocal state's mirrored write touches one cache line per receiver."""
         self._known = np.zeros((0, 0), dtype=bool)
         """Links (or pairs) stored at least once."""
         self._updates: list[int] = []
@@ -248,11 +250,11 @@ class LinkState:
         self._link_keys.append(None)
         self._complete.append(None)
         self._last_store.append(None)
-        cap = self._data.shape[1]
+        cap = self._data.shape[0]
         if s >= cap:
             new_cap = max(8, 2 * cap)
-            grown = np.full((len(self.fields), new_cap, new_cap), np.nan)
-            grown[:, :cap, :cap] = self._data
+            grown = np.full((new_cap, new_cap, len(self.fields)), np.nan)
+            grown[:cap, :cap] = self._data
             self._data = grown
             known = np.zeros((new_cap, new_cap), dtype=bool)
             known[:cap, :cap] = self._known
@@ -264,10 +266,10 @@ class LinkState:
     ) -> None:
         data = self._data
         if not (own and isinstance(cols, slice)):
-            data[:, tx, cols] = values  # else ``values`` is a view of the row, written already
+            data[tx, cols] = values.T  # else ``values`` is a view of the row, written already
         self._last_store[tx] = cols
         if self.reciprocal:
-            data[:, cols, tx] = values
+            data[cols, tx] = values.T
         if fresh:
             self._known[tx, cols] = True
             if self.reciprocal:

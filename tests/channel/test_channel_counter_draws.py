@@ -22,7 +22,13 @@ from channel.counter_rng import (
     mix64,
 )
 from channel.errors import ChannelParameterError
-from channel.link_state import DIRECT_MARGIN, LinkState, vehicle_key, vehicle_keys
+from channel.link_state import (
+    DIRECT_MARGIN,
+    REAL_COUNTERS,
+    LinkState,
+    vehicle_key,
+    vehicle_keys,
+)
 
 P_MIN = 1e-4
 Z = 4.5
@@ -230,3 +236,48 @@ def test_state_equals_a_dict_of_links(reciprocal: bool) -> None:
         for j, r in enumerate(rx.tolist()):
             link = (min(tx, r), max(tx, r)) if reciprocal else (tx, r)
             stored[link] = (float(new[0, j]), float(new[1, j]))
+
+
+def real_draws(rx_sets: list[np.ndarray], per_block: int = 8192) -> dict[int, list[float]]:
+    state = LinkState((), seed=5, stream=1, reciprocal=True, draws_per_block=per_block)
+    out: dict[int, list[float]] = {}
+    for rx in rx_sets:
+        for key, x in zip(rx.tolist(), state.rows(3, rx).real_normals().tolist(), strict=True):
+            out.setdefault(key, []).append(x)
+    return out
+
+
+def test_real_normals_are_addressed_like_the_complex_ones() -> None:
+    everyone = np.arange(100, 100 + DIRECT_MARGIN + 40, dtype=np.int64)
+    few = everyone[[5, 9]]
+    full = real_draws([everyone] * 7)
+    assert real_draws([few] * 7)[105] == full[105] == real_draws([everyone] * 7, 1)[105]
+    assert real_draws([everyone, few, everyone[::-1], few, few, everyone, few])[109] == full[109]
+    # draw k: √2 × Re (k even) or Im (k odd) of complex draw REAL_COUNTERS + k // 2
+    keys = link_keys(5, 1, 3, np.array([105], dtype=np.int64))
+    pairs = [complex(complex_normals(keys, REAL_COUNTERS + k)[0]) for k in range(4)]
+    want = [math.sqrt(2) * (p.real, p.imag)[k % 2] for k in range(7) for p in [pairs[k // 2]]]
+    assert full[105] == pytest.approx(want, abs=0)
+
+
+def test_real_normals_are_standard_and_independent() -> None:
+    rx = np.arange(500, dtype=np.int64)
+    state = LinkState((), seed=12, stream=4, reciprocal=True)
+    x = np.array([state.rows(8, rx).real_normals() for _ in range(200)])  # (updates, links)
+    assert stats.kstest(x.ravel(), "norm").pvalue > P_MIN
+    for a, b in ((x[:-1], x[1:]), (x[:, :-1], x[:, 1:])):  # successive updates, neighbours
+        assert abs(np.corrcoef(a.ravel(), b.ravel())[0, 1]) < Z / math.sqrt(a.size)
+    # not the complex draws of the same links and updates
+    w = LinkState((), seed=12, stream=4, reciprocal=True).rows(8, rx).normals()
+    assert abs(np.corrcoef(x[0], w.real)[0, 1]) < Z / math.sqrt(rx.size)
+
+
+def test_together_only_for_the_same_links_of_the_previous_store() -> None:
+    state = LinkState(("t",), 1, 0)
+    rx = np.array([4, 5, 6], dtype=np.int64)
+    rows = state.rows(1, rx)
+    assert not rows.together
+    rows.store(np.zeros((1, 3)))
+    assert state.rows(1, rx).together  # not stored: the previous store is still the last
+    assert not state.rows(1, rx[:2].copy()).together
+    assert not LinkState(("t",), 1, 0, reciprocal=True).rows(1, rx).together
