@@ -10,7 +10,10 @@ plain Python loop over the same receivers using the math module. Two loop baseli
   bound on any per-receiver loop; the ratio against it is conservative).
 
 The threshold and the SINR (NIST) reception models are both measured. Run from the repository
-root: ``python benchmarks/bench_channel.py [--markdown docs/perf/channel.md]``.
+root: ``python benchmarks/bench_channel.py [--markdown docs/perf/channel.md]``;
+``--memory-only [--markdown docs/perf/channel-memory.md]`` runs only the comparison of the
+channel with memory (correlated fading + shadowing) against the i.i.d. model, side by side
+(:func:`measure_memory`).
 """
 
 from __future__ import annotations
@@ -415,7 +418,12 @@ def main() -> None:
     )
     args = parser.parse_args()
     if args.memory_only:
-        sys.stdout.write(memory_section(measure_memory()) + "\n")
+        section = memory_section(measure_memory())
+        note = f"_{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}._"
+        sys.stdout.write(section + "\n")
+        if args.markdown:
+            args.markdown.parent.mkdir(parents=True, exist_ok=True)
+            args.markdown.write_text(f"{section}\n\n{note}\n", encoding="utf-8")
         return
     rician_rows = measure(sinr=False)
     threshold = table("Friis → Rician K=3 → threshold", rician_rows)
