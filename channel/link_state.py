@@ -265,7 +265,7 @@ class LinkState:
         self, tx: int, cols: slice | IntArray, values: FloatArray, fresh: bool, own: bool
     ) -> None:
         data = self._data
-        if not (own and isinstance(cols, slice)):
+        if not (own and values.base is data):
             data[tx, cols] = values.T  # else ``values`` is a view of the row, written already
         self._last_store[tx] = cols
         if self.reciprocal:

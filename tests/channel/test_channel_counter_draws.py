@@ -281,3 +281,13 @@ def test_together_only_for_the_same_links_of_the_previous_store() -> None:
     assert state.rows(1, rx).together  # not stored: the previous store is still the last
     assert not state.rows(1, rx[:2].copy()).together
     assert not LinkState(("t",), 1, 0, reciprocal=True).rows(1, rx).together
+
+
+def test_a_store_survives_the_state_growing_in_between() -> None:
+    state = LinkState(("x",), 1, 0)
+    rx = np.arange(3, dtype=np.int64)
+    rows = state.rows(100, rx)
+    state.rows(101, np.arange(3, 20, dtype=np.int64))  # new vehicles: the arrays grow
+    rows.values[0] = 7.0
+    rows.store(rows.values)
+    np.testing.assert_array_equal(state.rows(100, rx).values[0], 7.0)
