@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.special import j0
 
 from channel.fading import K_CONVENTIONS, effective_k_factor, k_factor_problems
@@ -53,30 +54,51 @@ def m2m_autocorrelation(
     return np.asarray(j0(t * f1_hz) * j0(t * f2_hz), dtype=np.float64)
 
 
-def _step(
-    links: LinkBatch, rows: LinkRows, doppler_hz: float | None
-) -> tuple[FloatArray, FloatArray]:
-    """Advance the diffuse gain ``g`` of the links to ``links.time_s``; its (re, im)."""
+def _parts(w: NDArray[np.complex128]) -> FloatArray:
+    """Real and imaginary parts of ``w`` as one (2, n) array (a view when ``w`` is contiguous)."""
+    if w.flags.c_contiguous and w.ndim == 1:
+        return np.asarray(w.view(np.float64).reshape(w.shape[0], 2).T)
+    return np.stack((w.real, w.imag))
+
+
+def _step(links: LinkBatch, rows: LinkRows, doppler_hz: float | None) -> FloatArray:
+    """Advance the diffuse gain ``g`` of the links to ``links.time_s``; (re, im), shape (2, n).
+
+    A link never stored (``rows.fresh``, its time NaN) takes ρ = 0: ``g = w``, a fresh CN(0, 1).
+    The returned array is a view of ``rows.values``, already stored.
+    """
     values = rows.values
-    w = rows.normals()
-    last = values[2]
-    new = np.isnan(last)
-    tau = links.time_s - last
-    tau[new] = 0.0
-    if doppler_hz is not None:
-        rho = j0((2.0 * np.pi * doppler_hz) * tau)
+    n = values.shape[1]
+    if rows.together and n:
+        # all links last updated at one time (the transmitter's previous frame): τ is a scalar
+        tau = links.time_s - float(values[2, 0])
+        if doppler_hz is not None:
+            rho = np.full(n, float(j0(2.0 * np.pi * doppler_hz * tau)))
+        else:
+            scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS * tau
+            rho = j0(links.rx_speed_mps * scale)
+            rho *= float(j0(scale * links.tx_speed_mps))
     else:
-        scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS
-        rho = j0((scale * links.tx_speed_mps) * tau) * j0(scale * links.rx_speed_mps * tau)
-    rho[new] = 0.0
-    innovation = np.sqrt(1.0 - rho * rho)
-    re = np.where(new, 0.0, values[0]) * rho + innovation * w.real
-    im = np.where(new, 0.0, values[1]) * rho + innovation * w.imag
-    values[0] = re
-    values[1] = im
+        tau_s = links.time_s - values[2]
+        if doppler_hz is not None:
+            rho = j0(tau_s * (2.0 * np.pi * doppler_hz))
+        else:
+            scale = 2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS
+            rho = j0(tau_s * (scale * links.tx_speed_mps))
+            rho *= j0(tau_s * (links.rx_speed_mps * scale))
+    if rows.fresh:
+        new = np.isnan(values[2])
+        rho[new] = 0.0
+        values[:2, new] = 0.0
+    innovation = rho * rho
+    np.subtract(1.0, innovation, out=innovation)
+    np.sqrt(innovation, out=innovation)
+    g = values[:2]
+    g *= rho
+    g += innovation * _parts(rows.normals())
     values[2] = links.time_s
     rows.store(values)
-    return re, im
+    return g
 
 
 @dataclass(frozen=True)
@@ -101,8 +123,9 @@ class CorrelatedRayleighFading:
 
     def link_power_gain(self, links: LinkBatch, rows: LinkRows) -> FloatArray:
         """ζ = |g|² per link, shape (n,) (see the module docstring)."""
-        re, im = _step(links, rows, self.doppler_hz)
-        return re * re + im * im
+        g = _step(links, rows, self.doppler_hz)
+        power = g * g
+        return power[0] + power[1]
 
 
 @dataclass(frozen=True)
@@ -137,8 +160,12 @@ class CorrelatedRicianFading:
 
     def link_power_gain(self, links: LinkBatch, rows: LinkRows) -> FloatArray:
         """ζ = |√(K/(K+1)) e^{jφ} + √(1/(K+1)) g|² per link, shape (n,)."""
-        re, im = _step(links, rows, self.doppler_hz)
+        g = _step(links, rows, self.doppler_hz)
         phase = links.distance_m * (-2.0 * np.pi * links.freq_hz / SPEED_OF_LIGHT_MPS)
-        re = self._los * np.cos(phase) + self._diffuse * re
-        im = self._los * np.sin(phase) + self._diffuse * im
-        return re * re + im * im
+        h = np.empty((2, phase.shape[0]))
+        np.cos(phase, out=h[0])
+        np.sin(phase, out=h[1])
+        h *= self._los
+        h += self._diffuse * g
+        h *= h
+        return h[0] + h[1]

@@ -8,6 +8,7 @@ naming the model, the stage and what was wrong.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -21,6 +22,27 @@ def model_name(model: object) -> str:
     """``package.module:Class`` of a model instance."""
     cls = type(model)
     return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def shaped(stage: str, model: object, values: Any, size: int) -> FloatArray:
+    """``values`` as a float64 array after checking its shape is ``(size,)`` (and only that:
+    the caller checks the values, e.g. with :func:`checked`).
+
+    Raises
+    ------
+    ChannelStageError
+    """
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ChannelStageError(
+            stage, model_name(model), f"returned {type(values).__name__}, not numbers: {exc}"
+        ) from exc
+    if arr.shape != (size,):
+        raise ChannelStageError(
+            stage, model_name(model), f"returned shape {arr.shape}, expected ({size},)"
+        )
+    return arr
 
 
 def checked(
@@ -50,19 +72,10 @@ def checked(
     ------
     ChannelStageError
     """
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ChannelStageError(
-            stage, model_name(model), f"returned {type(values).__name__}, not numbers: {exc}"
-        ) from exc
-    if arr.shape != (size,):
-        raise ChannelStageError(
-            stage, model_name(model), f"returned shape {arr.shape}, expected ({size},)"
-        )
+    arr = shaped(stage, model, values, size)
     # one reduction on the good path: a NaN or ±inf anywhere makes the sum non-finite (a sum
     # of finite gains or dB values cannot overflow)
-    if not np.isfinite(arr.sum()):
+    if not math.isfinite(np.add.reduce(arr)):
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         example = arr[~np.isfinite(arr)][0]
         raise ChannelStageError(
@@ -70,14 +83,18 @@ def checked(
             model_name(model),
             f"returned {bad} non-finite value(s) of {size}, e.g. {example}",
         )
-    if non_negative and size and arr.min() < 0.0:
-        bad = int(np.count_nonzero(arr < 0.0))
-        raise ChannelStageError(
-            stage,
-            model_name(model),
-            f"returned {bad} negative power gain(s) of {size}, e.g. {arr[arr < 0.0][0]}",
-        )
+    if non_negative and size and np.minimum.reduce(arr) < 0.0:
+        _negative(stage, model, arr)
     return arr
+
+
+def _negative(stage: str, model: object, arr: FloatArray) -> None:
+    bad = int(np.count_nonzero(arr < 0.0))
+    raise ChannelStageError(
+        stage,
+        model_name(model),
+        f"returned {bad} negative power gain(s) of {arr.shape[0]}, e.g. {arr[arr < 0.0][0]}",
+    )
 
 
 def call(stage: str, model: object, method: Callable[..., Any], *args: Any) -> Any:

@@ -8,6 +8,7 @@ Every output is checked where it is called (:mod:`channel.guard`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -16,7 +17,7 @@ from numpy.typing import NDArray
 
 from channel.errors import ChannelStageError
 from channel.gilbert_elliott import NoPostReception, PostReceptionModel
-from channel.guard import call, checked, model_name
+from channel.guard import call, checked, model_name, shaped
 from channel.link_state import LinkState, vehicle_keys
 from channel.shadowing import NoShadowing
 from channel.stages import LinkBatch, ShadowingModel, is_link_fading
@@ -31,6 +32,7 @@ FADING_STREAM = 2
 """Stream number of a stateful fading stage's draws."""
 POST_RECEPTION_STREAM = 3
 """Stream number of the post-reception stage's draws."""
+_LN10_OVER_10 = math.log(10.0) / 10.0
 
 
 class LinkStages:
@@ -94,6 +96,7 @@ class LinkStages:
             state = LinkState(post_reception.state_fields, seed, POST_RECEPTION_STREAM)
             self._post = (post_reception, state)
         self._positions_m = np.zeros((n, 2))
+        self._xy_m = (np.zeros(n), np.zeros(n))
         self._speeds_mps = np.zeros(n)
         self._travelled_m = np.zeros(n)
         """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
@@ -123,6 +126,7 @@ class LinkStages:
             self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
         self._seen_motion = True
         self._positions_m = pos.copy()
+        self._xy_m = (pos[:, 0].copy(), pos[:, 1].copy())
         self._speeds_mps = speed.copy()
         self._distances = [None] * self._n
 
@@ -131,8 +135,8 @@ class LinkStages:
         dist = self._distances[sender]
         pos = self._positions_m
         if dist is None:
-            delta = pos - pos[sender]
-            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+            x, y = self._xy_m
+            dist = np.hypot(x - x[sender], y - y[sender])
             self._distances[sender] = dist
         return LinkBatch(
             time_s=float(self._clock()),
@@ -149,34 +153,54 @@ class LinkStages:
         )
 
     def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
+        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each.
+
+        Every stage output is checked (:mod:`channel.guard`). With fading with memory and
+        shadowing, the good path takes two reductions for both: ``min ζ > 0`` (no NaN, no
+        negative, finite dB) and a finite sum of the dB row (no ±inf in either); anything else
+        runs the full per-stage checks, which name the stage at fault.
+        """
         links = self.batch(sender)
         n = self._n
+        shadow = self._shadowing
         if self._stateless is not None:
             zeta, fade_db = self._stateless.next_row(sender)
+            if shadow is None:
+                return zeta, fade_db
+            shadow_db = self._shadow_db(links, shadow)
+            total_db = fade_db + shadow_db  # the pre-drawn row stays as it is
         else:
             fading, state = self._fading  # type: ignore[misc]
             rows = state.rows(links.tx_key, links.rx_keys)
-            zeta = checked(
-                "fading",
-                fading,
-                call("fading", fading, fading.link_power_gain, links, rows),
-                n,
-                non_negative=True,
-            )
-            with np.errstate(divide="ignore"):
-                fade_db = 10.0 * np.log10(zeta)
-        if self._shadowing is None:
-            return zeta, fade_db
-        shadowing, state = self._shadowing
+            out = call("fading", fading, fading.link_power_gain, links, rows)
+            zeta = shaped("fading", fading, out, n)
+            if n and np.minimum.reduce(zeta) > 0.0:
+                total_db = np.log10(zeta)
+            else:
+                zeta = checked("fading", fading, zeta, n, non_negative=True)
+                with np.errstate(divide="ignore"):
+                    total_db = np.log10(zeta)
+            total_db *= 10.0
+            if shadow is None:
+                if not math.isfinite(np.add.reduce(total_db)):
+                    checked("fading", fading, zeta, n)  # +inf gains; −inf dB of ζ = 0 is fine
+                return zeta, total_db
+            shadow_db = self._shadow_db(links, shadow)
+            total_db += shadow_db
+        if not math.isfinite(np.add.reduce(total_db)):
+            if self._fading is not None:
+                checked("fading", self._fading[0], zeta, n, non_negative=True)
+            checked("shadowing", shadow[0], shadow_db, n)
+        # ζ·10^(S/10) as 10^(dB/10): one exponential; ζ = 0 gives −inf dB and 0 again
+        gain = total_db * _LN10_OVER_10
+        np.exp(gain, out=gain)
+        return gain, total_db
+
+    def _shadow_db(self, links: LinkBatch, shadow: tuple[ShadowingModel, LinkState]) -> FloatArray:
+        model, state = shadow
         rows = state.rows(links.tx_key, links.rx_keys)
-        shadow_db = checked(
-            "shadowing",
-            shadowing,
-            call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
-            n,
-        )
-        return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
+        out = call("shadowing", model, model.link_shadow_db, links, rows)
+        return shaped("shadowing", model, out, self._n)
 
     @property
     def has_post_reception(self) -> bool:
