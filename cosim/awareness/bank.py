@@ -25,7 +25,16 @@ traffic that loads the channel).
 
 The filters of vehicle *j* in every vehicle draw from the same random stream (spawn key
 ``(FILTER, j)``): with identical inputs they give identical outputs, so differences between
-vehicles' views of *j* come from the radio alone (common random numbers).
+vehicles' views of *j* come from the radio alone (common random numbers). Each filter holds its
+own ``Generator`` on that stream, so when and in which order filters are created does not change
+their draws.
+
+With ``awareness.neighbours = "radius"`` or ``"nearest"`` a vehicle runs filters only for the
+neighbours it hears (:mod:`cosim.awareness.neighbours`): created on the frame that first
+qualifies, retired after ``neighbour_timeout_s``, stepped in the delivery callback itself (no
+process per pair). A filter's first generation uses the stream above, so a pair whose filter was
+created at its first frame and never retired gives bit for bit the all-pairs result; a
+re-created filter (generation g ≥ 1) gets the stream ``(FILTER, j, i, g)``.
 """
 
 from __future__ import annotations
@@ -43,6 +52,7 @@ from agents.mjpf import MJPF as MJPFFilter
 from agents.mjpf import StepResult
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.models import ModelSet
+from cosim.awareness.neighbours import NeighbourRule, NeighbourTable
 from cosim.awareness.plugins import MJPF, DetectorResult, PluginFilter
 from cosim.awareness.threshold import mjpf_config, operating_thresholds, plugin_training
 from cosim.awareness.views import LinkEstimator, SharedAbnormality, ViewLog, ViewSource
@@ -151,10 +161,28 @@ class AwarenessBank:
         self.columns = models.column_indices()
         if self.thresholds is None:
             self.thresholds = tuple(operating_thresholds(models, self.awareness))
-        self.filters: list[list[Any]] = [
-            [self._make_filter(sim, j) for j in range(self.n)] for _ in range(self.n)
-        ]
-        self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
+        aw = self.awareness
+        self.rule = NeighbourRule(
+            aw.neighbours, aw.neighbour_radius_m, aw.neighbour_count, aw.neighbour_timeout_s
+        )
+        self.limited = self.rule.mode != "all"
+        self.filter_counts = {"created": 0, "retired": 0, "live": 0, "peak_live": 0}
+        self.filter_log: list[list[Any]] = []
+        """Remote filters of the neighbour-limited bank: [observer, observed, generation,
+        created_s, retired_s (None while live)]."""
+        self._live_rows: dict[tuple[int, int], list[Any]] = {}
+        if self.limited:
+            self.tables = [NeighbourTable(i, self.n, self.rule) for i in range(self.n)]
+            self.remote: list[dict[int, Any]] = [{} for _ in range(self.n)]
+            self.filters = [[self._make_filter(sim, i)] for i in range(self.n)]
+            self.inboxes = [[simpy.Store(self.env)] for _ in range(self.n)]
+            self._count(self.n)
+        else:
+            self.filters = [
+                [self._make_filter(sim, j) for j in range(self.n)] for _ in range(self.n)
+            ]
+            self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
+            self._count(self.n * self.n)
         self.views = ViewLog()
         self.links = [LinkEstimator(self.n, self.awareness.adaptive_window) for _ in range(self.n)]
         self.late_frames = 0
@@ -164,14 +192,29 @@ class AwarenessBank:
         self.abnormality_bytes = traffic.header_bytes + ABNORMALITY_PAYLOAD_BYTES
         sim.subscribe_deliveries(self._on_frame)
         for i in range(self.n):
-            for j in range(self.n):
-                process = self._own_filter(i) if i == j else self._remote_filter(i, j)
-                self.env.process(process)
+            self.env.process(self._own_filter(i))
+            for j in range(0 if self.limited else self.n):
+                if j != i:
+                    self.env.process(self._remote_filter(i, j))
 
-    def _make_filter(self, sim: Engine, j: int) -> Any:
-        """Observer-side filter of vehicle ``j``: the MJPF, or the plug-in detector."""
+    def _count(self, created: int, retired: int = 0) -> None:
+        counts = self.filter_counts
+        counts["created"] += created
+        counts["retired"] += retired
+        counts["live"] += created - retired
+        counts["peak_live"] = max(counts["peak_live"], counts["live"])
+
+    def _make_filter(self, sim: Engine, j: int, observer: int = -1, generation: int = 0) -> Any:
+        """Observer-side filter of vehicle ``j``: the MJPF, or the plug-in detector.
+
+        Generation 0 draws from ``(FILTER, j)``; a re-created filter of ``j`` in ``observer``
+        from ``(FILTER, j, observer, generation)``.
+        """
         model = self.models.models[j]
-        rng = sim.streams.generator(Purpose.FILTER, sim.names[j])
+        key: tuple[str | int, ...] = (sim.names[j],)
+        if generation:
+            key = (sim.names[j], sim.names[observer], generation)
+        rng = sim.streams.generator(Purpose.FILTER, *key)
         if self.awareness.detector == MJPF:
             config = mjpf_config(self.awareness, model)
             return MJPFFilter(model, self.awareness.n_particles, rng, config)
@@ -184,7 +227,8 @@ class AwarenessBank:
             frame_bytes = self.sim.scenario.traffic.frame_bytes
             self.sim.transmit(sample.vehicle, FrameRequest(sample, frame_bytes))
             return
-        self.inboxes[sample.vehicle][sample.vehicle].put(sample)
+        own = 0 if self.limited else sample.vehicle
+        self.inboxes[sample.vehicle][own].put(sample)
 
     def _on_frame(self, frame: Frame, receiver: int, rx_time_s: float) -> None:
         payload = frame.payload
@@ -196,16 +240,51 @@ class AwarenessBank:
             self.links[receiver].hear(sender, payload.index, position)
         elif isinstance(payload, SharedAbnormality):
             self.links[receiver].hear(sender, payload.index, None)
-        self.inboxes[receiver][sender].put(payload)
+        if not self.limited:
+            self.inboxes[receiver][sender].put(payload)
+        elif isinstance(payload, SharedAbnormality):
+            self.views.adopt(receiver, payload, self.env.now)
+        elif isinstance(payload, Sample):
+            self._neighbour_frame(receiver, sender, payload, position)
+
+    def _neighbour_frame(
+        self, i: int, j: int, sample: Sample, position_m: tuple[float, float]
+    ) -> None:
+        """Neighbour-limited bank: ``j``'s sample reached ``i``; create/step ``i``'s filter of j."""
+        now_s = self.env.now
+        table = self.tables[i]
+        if table.hear(j, now_s, position_m):
+            generation = table.track(j, now_s)
+            self.remote[i][j] = self._make_filter(self.sim, j, i, generation)
+            self._count(1)
+            self._live_rows[(i, j)] = [i, j, generation, now_s, None]
+            self.filter_log.append(self._live_rows[(i, j)])
+        filt = self.remote[i].get(j)
+        if filt is None:
+            return
+        if sample.index <= filt.step_index:
+            self.late_frames += 1
+            return
+        zero_fill = self.awareness.lost_samples == ZERO_OBSERVATION
+        observation = sample.observation[self.columns]
+        for result in step_through_gap(filt, sample.index, observation, zero_fill):
+            self.views.add(i, j, now_s, result, ViewSource.REMOTE_FILTER)
 
     def _own_filter(self, i: int) -> Generator[simpy.Event, Any, None]:
-        filt = self.filters[i][i]
-        inbox = self.inboxes[i][i]
+        filt = self.filters[i][i] if not self.limited else self.filters[i][0]
+        inbox = self.inboxes[i][i] if not self.limited else self.inboxes[i][0]
         while True:
             sample: Sample = yield inbox.get()
             results = filt.step_at(sample.index, sample.observation[self.columns])
             for result in results:
                 self.views.add(i, i, self.env.now, result, ViewSource.OWN_FILTER)
+            if self.limited:
+                position = (float(sample.observation[0]), float(sample.observation[1]))
+                retired = self.tables[i].own_sample(self.env.now, position)
+                for j in retired:
+                    del self.remote[i][j]
+                    self._live_rows.pop((i, j))[4] = self.env.now
+                self._count(0, len(retired))
             self._share(i, sample, results[-1])
 
     def _share(self, i: int, sample: Sample, own: StepResult | DetectorResult) -> None:
@@ -261,6 +340,12 @@ class AwarenessBank:
             for result in step_through_gap(filt, payload.index, observation, zero_fill):
                 self.views.add(i, j, self.env.now, result, ViewSource.REMOTE_FILTER)
 
+    def pairs(self) -> list[tuple[int, int]]:
+        """(observer, observed) pairs that have a θ in the view log, in order."""
+        views = self.views.columns()
+        seen = np.unique(views["observer"].astype(np.int64) * self.n + views["observed"])
+        return [(int(k) // self.n, int(k) % self.n) for k in seen]
+
     def evaluate(self) -> Evaluation:
         """Detection metrics and curves of every pair (see :func:`evaluate_pairs`)."""
         if self._evaluation is None:
@@ -272,5 +357,6 @@ class AwarenessBank:
                 consecutive=self.awareness.detection_samples,
                 window=self.awareness.evaluation_samples,
                 policy=self.awareness.lost_samples,
+                pairs=self.pairs() if self.limited else None,
             )
         return self._evaluation

@@ -135,6 +135,7 @@ def evaluate_pairs(
     consecutive: int = 1,
     window: int = 0,
     policy: str = "hold",
+    pairs: Sequence[tuple[int, int]] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[tuple[int, int], tuple[PairSeries, RocCurve | None]]]:
     """Detection metrics for every (observer, observed) pair.
 
@@ -147,6 +148,7 @@ def evaluate_pairs(
     window : samples scored around the abnormal interval (0: the whole run)
     policy : the lost-sample policy of the main figures; every policy of
         :data:`LOST_SAMPLE_POLICIES` is also reported under ``lost_sample_policies``
+    pairs : (observer, observed) index pairs to evaluate (default: all n × n, in order)
 
     Returns
     -------
@@ -160,45 +162,45 @@ def evaluate_pairs(
     metrics: list[dict[str, Any]] = []
     curves: dict[tuple[int, int], tuple[PairSeries, RocCurve | None]] = {}
     n = len(names)
-    for i in range(n):
-        for j in range(n):
-            held = pair_series(views, samples, i, j).window(window)
-            series = held.with_policy(policy)
-            both = 0 < int(series.label.sum()) < series.label.size
-            curve = roc_curve(series.score, series.label) if both else None
-            entry: dict[str, Any] = {
-                "observer": names[i],
-                "observed": names[j],
-                "samples": int(series.score.size),
-                "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
-                "abnormal_samples": int(series.label.sum()),
-                "abnormal_from_s": float(series.time_s[series.label].min())
-                if series.label.any()
-                else None,
-                "abnormal_to_s": float(series.time_s[series.label].max())
-                if series.label.any()
-                else None,
-                "threshold": float(thresholds[j]),
-                "detection_samples": consecutive,
-                "lost_sample_policy": policy,
-            }
-            if series.score.size:
-                entry.update(
-                    detection_metrics(
-                        series.time_s,
-                        series.score,
-                        series.label,
-                        float(thresholds[j]),
-                        consecutive,
-                        series.known_s,
-                    )
+    wanted = [(i, j) for i in range(n) for j in range(n)] if pairs is None else pairs
+    for i, j in wanted:
+        held = pair_series(views, samples, i, j).window(window)
+        series = held.with_policy(policy)
+        both = 0 < int(series.label.sum()) < series.label.size
+        curve = roc_curve(series.score, series.label) if both else None
+        entry: dict[str, Any] = {
+            "observer": names[i],
+            "observed": names[j],
+            "samples": int(series.score.size),
+            "evidence_ratio": float(series.evidence.mean()) if series.score.size else 0.0,
+            "abnormal_samples": int(series.label.sum()),
+            "abnormal_from_s": float(series.time_s[series.label].min())
+            if series.label.any()
+            else None,
+            "abnormal_to_s": float(series.time_s[series.label].max())
+            if series.label.any()
+            else None,
+            "threshold": float(thresholds[j]),
+            "detection_samples": consecutive,
+            "lost_sample_policy": policy,
+        }
+        if series.score.size:
+            entry.update(
+                detection_metrics(
+                    series.time_s,
+                    series.score,
+                    series.label,
+                    float(thresholds[j]),
+                    consecutive,
+                    series.known_s,
                 )
-                entry["lost_sample_policies"] = {
-                    name: policy_figures(held.with_policy(name), float(thresholds[j]), consecutive)
-                    for name in LOST_SAMPLE_POLICIES
-                }
-            metrics.append(entry)
-            curves[(i, j)] = (series, curve)
+            )
+            entry["lost_sample_policies"] = {
+                name: policy_figures(held.with_policy(name), float(thresholds[j]), consecutive)
+                for name in LOST_SAMPLE_POLICIES
+            }
+        metrics.append(entry)
+        curves[(i, j)] = (series, curve)
     return metrics, curves
 
 

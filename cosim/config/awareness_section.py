@@ -15,6 +15,7 @@ OBSERVABLE = ("x", "y", "steering", "power")
 SHARE_MODES = ("observations", "abnormality", "adaptive")
 AGGREGATES = ("weighted_mean", "minimum", "map")
 FALSE_ALARM_PREFIX = "false_alarm:"
+NEIGHBOUR_MODES = ("all", "radius", "nearest")
 
 
 _FILTER = MJPFConfig()
@@ -149,6 +150,28 @@ class AwarenessSection:
     derivative_nodes: int = field(
         default=DEFAULT_FILTER.derivative_nodes,
         metadata=meta("GNG-U nodes on derivatives", min=2),
+    )
+    neighbours: str = field(
+        default="all",
+        metadata=meta(
+            "which neighbours a vehicle filters: all (N × N filters) | radius (those heard "
+            "within neighbour_radius_m) | nearest (the neighbour_count nearest heard)",
+            choices=NEIGHBOUR_MODES,
+        ),
+    )
+    neighbour_radius_m: float = field(
+        default=300.0,
+        metadata=meta("radius: largest distance to a filtered neighbour (m)", gt=0.0),
+    )
+    neighbour_count: int = field(
+        default=4, metadata=meta("nearest: neighbours filtered per vehicle (k)", min=1)
+    )
+    neighbour_timeout_s: float = field(
+        default=1.0,
+        metadata=meta(
+            "radius/nearest: a neighbour not heard or not selected for longer loses its filter (s)",
+            gt=0.0,
+        ),
     )
     adaptive_loss_ratio: float = field(
         default=0.1,
