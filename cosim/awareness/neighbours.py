@@ -12,7 +12,9 @@ number of filters grows as N·k:
   would be selected now: within the radius; selected at the last own sample, or closer than
   the k-th nearest candidate then (while fewer than k candidates were known: if fewer than k
   filters are held). The first frame heard from a vehicle can therefore create its filter
-  (once the observer knows its own position, i.e. after its first sample);
+  (once the observer knows its own position, i.e. after its first sample: before that no
+  distance is known, and filling the k slots with whoever is heard first would only create
+  filters to retire them a timeout later);
 - **retirement** — a filter is retired at the observer's first own sample more than
   ``neighbour_timeout_s`` after its neighbour was last heard or last selected. A neighbour
   heard again later gets a new filter (a new *generation*, with its own random stream).
@@ -103,6 +105,8 @@ class NeighbourTable:
             return False
         if self.rule.mode == "all":
             return True
+        if self.own_position_m is None:  # no distance yet: wait for the observer's first sample
+            return False
         distance_m = self._distance_m(position_m)
         if self.rule.mode == "radius":
             return distance_m <= self.rule.radius_m

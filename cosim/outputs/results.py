@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
+from cosim.awareness.by_distance import detection_by_distance
 from cosim.net.cbr import cbr_columns, cbr_summary
 from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.atomic import atomic_write_text
@@ -88,6 +89,9 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
     if done.bank is not None:
         metrics, _ = done.bank.evaluate()
         summary["detection"] = metrics
+        summary["detection_by_distance"] = detection_by_distance(
+            metrics, sim.samples.columns(), sim.names
+        )
         aw = scenario.awareness
         summary["awareness"] = {
             "share": aw.share,
@@ -99,6 +103,13 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
             "detection_samples": aw.detection_samples,
             "evaluation_samples": aw.evaluation_samples,
             "lost_samples": aw.lost_samples,
+            "neighbours": {
+                "mode": aw.neighbours,
+                "radius_m": aw.neighbour_radius_m,
+                "count": aw.neighbour_count,
+                "timeout_s": aw.neighbour_timeout_s,
+                "filters": dict(done.bank.filter_counts),
+            },
             "filter": {
                 "jump_probability": aw.jump_probability,
                 "aggregate": aw.aggregate,

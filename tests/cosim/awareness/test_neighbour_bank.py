@@ -16,6 +16,7 @@ import pytest
 from awareness_paths import SCENARIOS
 
 from cosim.api import load_scenario, train
+from cosim.awareness.by_distance import detection_by_distance
 from cosim.engine.completed import CompletedRun
 from cosim.run import simulate
 
@@ -135,3 +136,20 @@ def test_evaluated_pairs_are_the_filtered_ones(both: tuple[CompletedRun, Complet
     got = {(names.index(m["observer"]), names.index(m["observed"])) for m in metrics}
     logged = {(int(r[0]), int(r[1])) for r in near.bank.filter_log}
     assert got == logged | {(i, i) for i in range(6)}
+
+
+def test_detection_by_distance_groups_the_filtered_pairs(
+    both: tuple[CompletedRun, CompletedRun],
+) -> None:
+    _, near = both
+    assert near.bank is not None
+    metrics, _ = near.bank.evaluate()
+    out = detection_by_distance(metrics, near.sim.samples.columns(), near.sim.names)
+    assert out["own"]["pairs"] == 6
+    assert sum(b["pairs"] for b in out["bins"]) == len(metrics) - 6 == len(out["pairs"])
+    # filters only within 40 m (positions reported by frames, up to a timeout old): the pairs'
+    # true distances while the observed vehicle brakes stay below ~50 m
+    assert max(p["distance_m"] for p in out["pairs"]) < 50.0
+    near_bin, far_bin = out["bins"][0], out["bins"][-1]
+    assert near_bin["from_m"] < far_bin["from_m"]
+    assert near_bin["evidence_ratio_mean"] > far_bin["evidence_ratio_mean"]
