@@ -80,7 +80,9 @@ def main() -> None:
     parser.add_argument(
         "--models", type=Path, default=None, help="reuse models trained for --vehicles vehicles"
     )
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/awareness_scale.json")
+    parser.add_argument(
+        "--out", type=Path, default=ROOT / "benchmarks/results/awareness_scale.json"
+    )
     args = parser.parse_args()
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
