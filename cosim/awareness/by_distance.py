@@ -43,7 +43,7 @@ def pair_distance_m(samples: Mapping[str, NDArray[Any]], observer: int, observed
     return float(np.median(distance_m[abnormal] if abnormal.any() else distance_m))
 
 
-def _mean(values: Sequence[float]) -> float | None:
+def _mean(values: Sequence[float | None]) -> float | None:
     finite = [v for v in values if v is not None and math.isfinite(v)]
     return float(np.mean(finite)) if finite else None
 
