@@ -147,9 +147,14 @@ def test_detection_by_distance_groups_the_filtered_pairs(
     out = detection_by_distance(metrics, near.sim.samples.columns(), near.sim.names)
     assert out["own"]["pairs"] == 6
     assert sum(b["pairs"] for b in out["bins"]) == len(metrics) - 6 == len(out["pairs"])
-    # filters only within 40 m (positions reported by frames, up to a timeout old): the pairs'
-    # true distances while the observed vehicle brakes stay below ~50 m
-    assert max(p["distance_m"] for p in out["pairs"]) < 50.0
+    # a filter only for a neighbour within 40 m: every filtered pair came that close (true
+    # positions at the same sample index; the frames' positions are 0.1 s and 2 cm apart)
+    s = near.sim.samples.columns()
+    names = list(near.sim.names)
+    for pair in out["pairs"]:
+        a, b = (s["vehicle"] == names.index(pair[key]) for key in ("observer", "observed"))
+        gap_m = np.hypot(s["x_m"][a] - s["x_m"][b], s["y_m"][a] - s["y_m"][b])
+        assert gap_m.min() < 41.0
     near_bin, far_bin = out["bins"][0], out["bins"][-1]
     assert near_bin["from_m"] < far_bin["from_m"]
     assert near_bin["evidence_ratio_mean"] > far_bin["evidence_ratio_mean"]
