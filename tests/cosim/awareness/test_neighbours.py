@@ -148,3 +148,23 @@ def test_only_heard_neighbours_get_filters() -> None:
     for step in range(3):
         round_of_frames(tables, line(n), step * PERIOD_S, heard)
     assert [t.tracked for t in tables] == [{1}, {0}, {3}, set(), set()]
+
+
+def test_bad_neighbour_keys_are_all_reported_with_their_dotted_names() -> None:
+    from pathlib import Path
+
+    from cosim.config.scenario import load_scenario
+    from cosim.errors import ScenarioError
+
+    path = Path(__file__).resolve().parents[3] / "scenarios" / "highway_platoon.toml"
+    bad = [
+        "awareness.neighbours=ring",
+        "awareness.neighbour_count=0",
+        "awareness.neighbour_radius_m=0",
+        "awareness.neighbour_timeout_s=-1",
+    ]
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path, bad)
+    text = str(caught.value)
+    for key in ("neighbours", "neighbour_count", "neighbour_radius_m", "neighbour_timeout_s"):
+        assert f"awareness.{key}:" in text
