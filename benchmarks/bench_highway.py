@@ -3,9 +3,14 @@
 Plain script (the machine may be shared: figures are noisy, print ``uptime`` beside them)::
 
     python benchmarks/bench_highway.py target [--sim-s 5]            # 600 vehicles, 5 km
+    python benchmarks/bench_highway.py ab --baseline DIR [--sim-s 5] # the same, A B A B
     python benchmarks/bench_highway.py growth [--sim-s 2]            # N = 100 … 1200
-    python benchmarks/bench_highway.py cutoff [--sim-s 3]            # PDR at two cut-offs
-    python benchmarks/bench_highway.py profile [--sim-s 2]           # cProfile, top 25
+    python benchmarks/bench_highway.py cutoff [--sim-s 10]           # PDR with / without it
+    python benchmarks/bench_highway.py profile [--sim-s 2] [--mode network|kernel]
+
+``--baseline DIR`` is another checkout (e.g. ``git archive main | tar -x -C DIR``): each run
+is a fresh process with that tree first on ``sys.path`` (environment ``COSIM_BENCH_CODE``),
+alternating with this one.
 
 Setup: ``scenarios/highway.toml`` (WINNER+ B1, 3 dB log-normal shadowing, no fast fading,
 −85 dBm CCA, −95 dBm noise, 190 B + 30 B at 10 Hz, 18 Mbps, 23 dBm, parked vehicles at equal
@@ -36,7 +41,8 @@ import numpy as np
 import simpy
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+CODE = Path(os.environ.get("COSIM_BENCH_CODE", str(ROOT)))
+sys.path.insert(0, str(CODE))
 
 from agents.worlds.highway_world import HighwayWorld  # noqa: E402
 from cosim.config.overrides import apply_overrides  # noqa: E402
@@ -163,19 +169,55 @@ def _row(label: str, n: int, sim_s: float, r: dict[str, float]) -> dict[str, Any
     }
 
 
-def _subprocess(args: list[str]) -> dict[str, Any]:
-    """One measurement in a fresh process (so peak memory is its own)."""
+def _subprocess(args: list[str], code: Path | None = None) -> dict[str, Any]:
+    """One measurement in a fresh process (so peak memory is its own), of ``code``'s tree."""
+    env = dict(os.environ)
+    if code is not None:
+        env["COSIM_BENCH_CODE"] = str(code)
     out = subprocess.run(
-        [sys.executable, __file__, "one", *args], capture_output=True, text=True, check=True
+        [sys.executable, __file__, "one", *args],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
     )
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    row["load_1min"] = os.getloadavg()[0]
+    return cast(dict[str, Any], row)
+
+
+def pdr_by_distance(sc: Any, bin_m: float = 25.0, max_m: float = 500.0) -> dict[str, Any]:
+    """Run the kernel on ``sc``; PDR (received ÷ transmitted-to rows) per distance bin."""
+    with tempfile.TemporaryDirectory() as tmp:
+        outputs = RunOutputs(sc, build_world(sc), Path(tmp))
+        sim = Simulation(
+            sc, outputs.world, frame_subscribers=outputs.frame_subscribers, records=outputs
+        )
+        sim.run()
+        outputs.aggregates.finish()
+        table = outputs.aggregates.distance_table()
+    lo = table["distance_lo_m"]
+    bins = int(round(max_m / bin_m))
+    width = float(table["distance_hi_m"][0] - lo[0])
+    per = max(1, int(round(bin_m / width)))
+    rows = np.zeros(bins)
+    received = np.zeros(bins)
+    for k in range(bins):
+        sel = slice(k * per, (k + 1) * per)
+        rows[k] = table["rows"][sel].sum()
+        received[k] = table["received"][sel].sum()
+    return {"bin_lo_m": (np.arange(bins) * bin_m).tolist(), "rows": rows.tolist(),
+            "received": received.tolist()}  # fmt: skip
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("what", choices=("target", "growth", "cutoff", "profile", "one"))
+    parser.add_argument("what", choices=("target", "ab", "growth", "cutoff", "profile", "one"))
     parser.add_argument("rest", nargs="*")
     parser.add_argument("--sim-s", type=float, default=3.0)
+    parser.add_argument("--baseline", type=Path, default=None)
+    parser.add_argument("--mode", choices=("network", "kernel"), default="network")
+    parser.add_argument("--reception", choices=("threshold", "sinr"), default="threshold")
     args = parser.parse_args()
     print(f"# uptime: {os.popen('uptime').read().strip()}", file=sys.stderr)
     if args.what == "one":
@@ -190,26 +232,46 @@ def main() -> None:
                 row = _subprocess([mode, "600", "5000", rec, str(args.sim_s)])
                 print(json.dumps(row), flush=True)
         return
+    if args.what == "ab":
+        if args.baseline is None:
+            raise SystemExit("ab needs --baseline DIR (another checkout)")
+        for k in range(2):
+            for label, code in (("baseline", args.baseline), ("this", ROOT)):
+                for rec in ("threshold", "sinr"):
+                    for mode in ("network", "kernel"):
+                        row = _subprocess([mode, "600", "5000", rec, str(args.sim_s)], code)
+                        row["code"] = label
+                        row["round"] = k + 1
+                        print(json.dumps(row), flush=True)
+        return
     if args.what == "growth":
         for n in (100, 300, 600, 1200):
             for label, length in (("density", n / 0.12), ("length", 5000.0)):
                 for mode in ("kernel", "network"):
-                    row = _subprocess([mode, str(n), str(length), "sinr", str(args.sim_s)])
+                    row = _subprocess([mode, str(n), str(length), args.reception, str(args.sim_s)])
                     row["constant"] = label
                     print(json.dumps(row), flush=True)
         return
     if args.what == "profile":
-        sc = scenario(600, 5000.0, "sinr", args.sim_s)
+        sc = scenario(600, 5000.0, args.reception, args.sim_s)
         prof = cProfile.Profile()
         prof.enable()
-        kernel_run(sc)
+        kernel_run(sc) if args.mode == "kernel" else network_run(sc)
         prof.disable()
         buf = io.StringIO()
         pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(25)
         print(buf.getvalue())
         return
     if args.what == "cutoff":
-        raise SystemExit("see cosim.validation runs at radio.cutoff_dbm = -110 and -140")
+        # The kernel's PDR per 25 m bin at the scenario's cut-off and with none (every station
+        # a receiver and an interferer of every frame), same seed.
+        for rec in ("threshold", "sinr"):
+            for cutoff in (-110.0, -400.0):
+                sc = scenario(600, 5000.0, rec, args.sim_s, (f"radio.cutoff_dbm={cutoff}",))
+                got = pdr_by_distance(sc)
+                got.update(reception=rec, cutoff_dbm=cutoff, load_1min=os.getloadavg()[0])
+                print(json.dumps(got), flush=True)
+        return
 
 
 if __name__ == "__main__":

@@ -138,6 +138,8 @@ class LinkState:
         """The array object last passed: the same object again is taken as the same keys."""
         self._last_slots: IntArray = np.zeros(0, dtype=np.intp)
         self._last_where: dict[int, tuple[Any, ...]] = {}
+        self._sorted: tuple[KeyArray, IntArray] | None = None
+        """Known keys sorted, and their slots (rebuilt when a key is added)."""
         self._last_slice: slice | None = None
         """``slice(0, n)`` when the last receivers' slots are exactly ``0 .. n-1``."""
 
@@ -152,13 +154,15 @@ class LinkState:
         if last is not None and np.array_equal(keys, last):
             self._last_rx_given = keys
             return self._last_slots
-        found = self._slot
-        slots = np.empty(keys.shape[0], dtype=np.intp)
-        for i, k in enumerate(keys.tolist()):
-            s = found.get(k)
-            if s is None:
-                s = self._add(k)
-            slots[i] = s
+        slots = self._known_slots(keys)
+        if slots is None:
+            found = self._slot
+            slots = np.empty(keys.shape[0], dtype=np.intp)
+            for i, k in enumerate(keys.tolist()):
+                s = found.get(k)
+                if s is None:
+                    s = self._add(k)
+                slots[i] = s
         self._last_rx = keys.copy()
         self._last_rx_given = keys
         self._last_slots = slots
@@ -167,6 +171,21 @@ class LinkState:
         self._last_slice = slice(0, n) if contiguous else None
         self._last_where = {}
         return slots
+
+    def _known_slots(self, keys: KeyArray) -> IntArray | None:
+        """Slots of ``keys`` by binary search when every key is known, else None."""
+        if self._sorted is None or self._sorted[0].shape[0] != len(self._keys):
+            known = np.asarray(self._keys, dtype=np.int64)
+            order = np.argsort(known)
+            self._sorted = (known[order], order.astype(np.intp))
+        sorted_keys, sorted_slots = self._sorted
+        if sorted_keys.shape[0] == 0:
+            return None
+        at = np.searchsorted(sorted_keys, keys)
+        np.minimum(at, sorted_keys.shape[0] - 1, out=at)
+        if not np.array_equal(sorted_keys[at], keys):
+            return None
+        return sorted_slots[at]
 
     def _add(self, key: int) -> int:
         s = len(self._keys)

@@ -58,6 +58,9 @@ class LogNormalShadowing:
     )
     state_fields: ClassVar[tuple[str, ...]] = ("s_db", "travelled_sum_m")
     """The value and the sum of both ends' travelled distances at the last update."""
+    frozen_when_still: ClassVar[bool] = True
+    """A pair whose ends have not moved since its last update keeps its value exactly (ρ = 1):
+    the caller may reuse a row while nobody moves (:class:`cosim.net.link_stages.LinkStages`)."""
 
     def validate(self) -> Problems:
         """Every problem with the parameters, as ``(key, message)``."""

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from channel.errors import ChannelStageError
+from channel.fading import NoFading
 from channel.gilbert_elliott import NoPostReception, PostReceptionModel
 from channel.guard import call, checked, model_name
 from channel.link_state import LinkState, vehicle_keys
@@ -99,6 +100,16 @@ class LinkStages:
         """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
         self._seen_motion = False
         self._distances: list[FloatArray | None] = [None] * n
+        self._epoch = 0
+        self._unity_fading = self._stateless is not None and isinstance(fading, NoFading)
+        """No fading (ζ = 1): a row is the shadowing alone."""
+        """Counts the motion ticks where some vehicle moved (and id changes)."""
+        self._still = bool(getattr(shadowing, "frozen_when_still", False))
+        self._frozen: list[tuple[int, IndexArray | None, FloatArray, FloatArray] | None] = [
+            None
+        ] * n
+        """Per sender: (epoch, receivers, shadowing dB, linear) of its last row, reused while
+        nobody moves when the shadowing model says a still pair keeps its value."""
 
     def set_vehicle_ids(self, vehicle_ids: Sequence[str]) -> None:
         """Take the stations' current vehicle ids (a slot reused by a new vehicle gets a new key,
@@ -108,6 +119,7 @@ class LinkStages:
             raise PositionsShapeError(f"expected {self._n} vehicle ids, got {keys.shape[0]}")
         if not np.array_equal(keys, self._keys):
             self._keys = keys
+            self._epoch += 1
 
     def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
         """Take the vehicles' positions (N, 2) (m) and speeds (N,) (m/s) after a motion tick."""
@@ -120,41 +132,66 @@ class LinkStages:
             )
         if self._seen_motion:
             step = pos - self._positions_m
-            self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
+            step_m = np.sqrt(np.einsum("ij,ij->i", step, step))
+            if np.count_nonzero(step_m):
+                self._travelled_m = self._travelled_m + step_m
+                self._epoch += 1
+        else:
+            self._epoch += 1
         self._seen_motion = True
         self._positions_m = pos.copy()
         self._speeds_mps = speed.copy()
         self._distances = [None] * self._n
 
-    def batch(self, sender: int) -> LinkBatch:
-        """The links of ``sender`` to every station, now."""
-        dist = self._distances[sender]
+    def batch(self, sender: int, receivers: IndexArray | None = None) -> LinkBatch:
+        """The links of ``sender`` to every station, or to ``receivers`` (sorted indices), now."""
         pos = self._positions_m
-        if dist is None:
-            delta = pos - pos[sender]
+        if receivers is None:
+            dist = self._distances[sender]
+            if dist is None:
+                delta = pos - pos[sender]
+                dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+                self._distances[sender] = dist
+            rx_keys, rx_pos = self._keys, pos
+            rx_speed, rx_travelled = self._speeds_mps, self._travelled_m
+        else:
+            rx_keys, rx_pos = self._keys[receivers], pos[receivers]
+            rx_speed, rx_travelled = self._speeds_mps[receivers], self._travelled_m[receivers]
+            delta = rx_pos - pos[sender]
             dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-            self._distances[sender] = dist
         return LinkBatch(
             time_s=float(self._clock()),
             tx_key=int(self._keys[sender]),
-            rx_keys=self._keys,
+            rx_keys=rx_keys,
             distance_m=dist,
             tx_speed_mps=float(self._speeds_mps[sender]),
-            rx_speed_mps=self._speeds_mps,
+            rx_speed_mps=rx_speed,
             tx_position_m=pos[sender],
-            rx_position_m=pos,
+            rx_position_m=rx_pos,
             freq_hz=self._freq_hz,
             tx_travelled_m=float(self._travelled_m[sender]),
-            rx_travelled_m=self._travelled_m,
+            rx_travelled_m=rx_travelled,
         )
 
-    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
-        links = self.batch(sender)
-        n = self._n
+    def next_row(
+        self, sender: int, receivers: IndexArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and dB of the next frame of ``sender``: shape (N,) each, or (n,) for
+        the stations ``receivers`` (sorted indices) only.
+
+        Evaluating a subset gives the same values on it as a whole row when the stages' draws
+        are counter-based (they are addressed by link and by the transmitter's frame number, not
+        by position in the row) and a link's state does not change while nobody moves: parked
+        vehicles, or any v1 fading (drawn for every station either way). A moving pair that is
+        skipped for some frames is updated at its next evaluation from the distance travelled
+        since (Gudmundson's ρ multiplies over steps), so it has the same law, not the same draws.
+        """
+        links: LinkBatch | None = None
         if self._stateless is not None:
-            zeta, fade_db = self._stateless.next_row(sender)
+            zeta, fade_db = self._stateless.next_row(sender, receivers)
         else:
+            links = self.batch(sender, receivers)
+            n = links.size
             fading, state = self._fading  # type: ignore[misc]
             rows = state.rows(links.tx_key, links.rx_keys)
             zeta = checked(
@@ -168,15 +205,28 @@ class LinkStages:
                 fade_db = 10.0 * np.log10(zeta)
         if self._shadowing is None:
             return zeta, fade_db
-        shadowing, state = self._shadowing
-        rows = state.rows(links.tx_key, links.rx_keys)
-        shadow_db = checked(
-            "shadowing",
-            shadowing,
-            call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
-            n,
-        )
-        return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
+        frozen = self._frozen[sender] if self._still else None
+        if frozen is not None and frozen[0] == self._epoch and frozen[1] is receivers:
+            _, _, shadow_db, shadow_lin = frozen
+        else:
+            if links is None:
+                links = self.batch(sender, receivers)
+            shadowing, state = self._shadowing
+            rows = state.rows(links.tx_key, links.rx_keys)
+            shadow_db = checked(
+                "shadowing",
+                shadowing,
+                call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
+                links.size,
+            )
+            shadow_lin = np.power(10.0, shadow_db / 10.0)
+            shadow_db.flags.writeable = False  # the same row may be handed out again
+            shadow_lin.flags.writeable = False
+            if self._still:
+                self._frozen[sender] = (self._epoch, receivers, shadow_db, shadow_lin)
+        if self._unity_fading:
+            return shadow_lin, shadow_db
+        return zeta * shadow_lin, fade_db + shadow_db
 
     @property
     def has_post_reception(self) -> bool:
@@ -191,20 +241,7 @@ class LinkStages:
         if self._post is None:
             return np.zeros(receivers.shape[0], dtype=bool)
         model, state = self._post
-        full = self.batch(sender)
-        links = LinkBatch(
-            time_s=full.time_s,
-            tx_key=full.tx_key,
-            rx_keys=self._keys[receivers],
-            distance_m=full.distance_m[receivers],
-            tx_speed_mps=full.tx_speed_mps,
-            rx_speed_mps=self._speeds_mps[receivers],
-            tx_position_m=full.tx_position_m,
-            rx_position_m=self._positions_m[receivers],
-            freq_hz=self._freq_hz,
-            tx_travelled_m=full.tx_travelled_m,
-            rx_travelled_m=self._travelled_m[receivers],
-        )
+        links = self.batch(sender, receivers)
         rows = state.rows(links.tx_key, links.rx_keys)
         lost = call("post_reception", model, model.link_losses, links, rows)
         arr = np.asarray(lost)

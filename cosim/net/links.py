@@ -19,13 +19,13 @@ shape, NaN/inf or negative gains stops the run with one
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from agents.periodic import wrapped_offsets_m
+from channel.fading import NoFading
 from channel.guard import call, checked
 from channel.path_loss import SPEED_OF_LIGHT_MPS
 from channel.protocols import FadingModel, PathLossModel
@@ -46,7 +46,13 @@ class PositionsShapeError(ValueError):
     """``positions_m()`` returned an array that is not of shape (N, 2)."""
 
 
-@dataclass(slots=True, eq=False)
+REACH_GRID_POINTS: int = 8192
+"""Distances (log-spaced from ``min_distance_m`` to :data:`REACH_MAX_M`) on which the path-loss
+model is evaluated once to find a power's reach (:meth:`LinkTable.reach_m`)."""
+REACH_MAX_M: float = 1e6
+"""Beyond this (m) no reach is looked for: a model still above the cut-off there gets none."""
+
+
 class SenderLinks:
     """Links from one sender to the stations inside its power cut-off.
 
@@ -61,32 +67,95 @@ class SenderLinks:
         and mW) of the candidates.
     window_s : ndarray, shape (n,)
         Collision window ``cca_time + rx_tx_turnaround + d/c`` of each candidate (s).
-    all_distance_m, all_mean_rx_dbm : ndarray, shape (N,)
-        The same for every station (the sender's own entry is meaningless).
-    within : ndarray of bool, shape (N,)
-        Candidate mask.
     active : ndarray of bool, shape (N,)
         Stations active when these links were built (the others are not even out of range).
+
+    The rows of every station (:attr:`all_distance_m`, :attr:`all_mean_rx_dbm`,
+    :attr:`within`, :meth:`out_of_range`) are computed on first use only: a frame's cost
+    grows with its candidates, not with ``N``, unless someone asks for them (a frame log
+    with out-of-range rows).
     """
 
-    sender: int
-    receivers: IndexArray
-    distance_m: FloatArray
-    delay_s: FloatArray
-    mean_rx_dbm: FloatArray
-    mean_rx_mw: FloatArray
-    window_s: FloatArray
-    all_distance_m: FloatArray
-    all_mean_rx_dbm: FloatArray
-    within: NDArray[np.bool_]
-    active: NDArray[np.bool_]
-    _out_of_range: IndexArray | None = field(default=None, init=False, repr=False)
+    __slots__ = (
+        "_all",
+        "_full",
+        "_out_of_range",
+        "_within",
+        "active",
+        "delay_s",
+        "distance_m",
+        "mean_rx_dbm",
+        "mean_rx_mw",
+        "receivers",
+        "rx_cache",
+        "sender",
+        "tx_power_dbm",
+        "window_s",
+    )
+
+    def __init__(
+        self,
+        sender: int,
+        receivers: IndexArray,
+        distance_m: FloatArray,
+        delay_s: FloatArray,
+        mean_rx_dbm: FloatArray,
+        mean_rx_mw: FloatArray,
+        window_s: FloatArray,
+        active: NDArray[np.bool_],
+        tx_power_dbm: float,
+        full: Callable[[int], tuple[FloatArray, FloatArray]],
+    ) -> None:
+        self.sender = sender
+        self.receivers = receivers
+        self.distance_m = distance_m
+        self.delay_s = delay_s
+        self.mean_rx_dbm = mean_rx_dbm
+        self.mean_rx_mw = mean_rx_mw
+        self.window_s = window_s
+        self.active = active
+        self.tx_power_dbm = tx_power_dbm
+        self._full = full
+        self._all: tuple[FloatArray, FloatArray] | None = None
+        self._within: NDArray[np.bool_] | None = None
+        self._out_of_range: IndexArray | None = None
+        self.rx_cache: tuple[FloatArray, FloatArray, FloatArray] | None = None
+        """The medium's (gain row in dB, received dBm, received mW) of the last frame, kept
+        when the row is read-only (a frozen row handed out again)."""
+
+    def _rows(self) -> tuple[FloatArray, FloatArray]:
+        rows = self._all
+        if rows is None:
+            dist, gain_db = self._full(self.sender)
+            rows = (dist, gain_db + self.tx_power_dbm)
+            self._all = rows
+        return rows
+
+    @property
+    def all_distance_m(self) -> FloatArray:
+        """Distance (m) to every station, shape (N,) (the sender's own entry is 0)."""
+        return self._rows()[0]
+
+    @property
+    def all_mean_rx_dbm(self) -> FloatArray:
+        """Mean received power (dBm) at every station, shape (N,) (the sender's is meaningless)."""
+        return self._rows()[1]
+
+    @property
+    def within(self) -> NDArray[np.bool_]:
+        """Candidate mask, shape (N,)."""
+        mask = self._within
+        if mask is None:
+            mask = np.zeros(self.active.shape[0], dtype=bool)
+            mask[self.receivers] = True
+            self._within = mask
+        return mask
 
     def out_of_range(self) -> IndexArray:
         """The stations outside the cut-off, sender excluded (sorted indices; computed once)."""
         out = self._out_of_range
         if out is None:
-            if self.receivers.shape[0] == self.within.shape[0] - 1:
+            if self.receivers.shape[0] == self.active.shape[0] - 1:
                 out = _NO_STATIONS  # every other station is in range
             else:
                 out = np.flatnonzero(~self.within & self.active)
@@ -96,7 +165,15 @@ class SenderLinks:
 
 
 class LinkTable:
-    """Links of every sender for the current positions.
+    """Links of every sender for the current positions, computed for nearby stations only.
+
+    A sender's candidates are the active stations whose mean received power (path gain plus
+    transmit power, before shadowing and fading) is at least the cut-off. The path-loss model
+    is evaluated only for the stations whose x lies within the power's *reach* of the sender
+    (:meth:`reach_m`), found by a binary search in the stations' x coordinates, sorted once
+    per move; the cut-off is then applied to their exact mean power, so the candidates are
+    exactly those of an evaluation over all ``N`` stations (a test checks it). ``|Δx| ≤ d``
+    is necessary for a distance ``≤ d``, on a plane and the short way round a wrapped road.
 
     Parameters
     ----------
@@ -147,9 +224,14 @@ class LinkTable:
         self._snapshot: FloatArray | None = None
         self._snapshot_bytes = b""
         self._snapshot_shape: tuple[int, ...] = ()
-        self._gains: list[tuple[FloatArray, FloatArray] | None] = [None] * n
+        self._near: list[tuple[float, IndexArray, FloatArray, FloatArray] | None] = [None] * n
+        """Per sender: (reach, stations within it, their distances, their path gains)."""
         self._cache: list[dict[float, SenderLinks]] = [{} for _ in range(n)]
         self._active = np.ones(n, dtype=bool)
+        self._reach: dict[float, float] = {}
+        self._grid: tuple[FloatArray, FloatArray] | None = None
+        self._order: IndexArray = np.arange(n)
+        self._sorted_x: FloatArray = np.zeros(n)
 
     def set_active(self, active: NDArray[np.bool_]) -> None:
         """Only stations with ``active[i]`` are candidate receivers from now on (shape (N,))."""
@@ -169,8 +251,100 @@ class LinkTable:
         self._snapshot = pos.copy()
         self._snapshot_bytes = raw
         self._snapshot_shape = pos.shape
-        self._gains = [None] * self._n
+        x = pos[:, 0]
+        if self._period_x_m is not None:
+            x = np.mod(x, self._period_x_m)
+        self._order = np.argsort(x, kind="stable")
+        self._sorted_x = x[self._order]
+        self._near = [None] * self._n
         self._cache = [{} for _ in range(self._n)]
+
+    def reach_m(self, tx_power_dbm: float) -> float:
+        """Distance (m) beyond which a frame at ``tx_power_dbm`` is under the cut-off (inf: none).
+
+        The path gain is evaluated once on :data:`REACH_GRID_POINTS` log-spaced distances (0.17 %
+        apart) up to :data:`REACH_MAX_M`; the reach is the grid distance after the last one at
+        or above the cut-off (times ``1 + 1e-9`` for rounding). It is exact for a gain that does
+        not rise with distance between two neighbouring grid points beyond that one — true of
+        every path-loss model shipped (log-distance, Friis, two-ray envelope, WINNER+ B1 with
+        its free-space floor, all non-increasing). A model still at or above the cut-off at
+        :data:`REACH_MAX_M` gets no reach: every station is evaluated.
+        """
+        reach = self._reach.get(tx_power_dbm)
+        if reach is None:
+            grid = self._grid
+            if grid is None:
+                d = np.geomspace(self._min_distance_m, REACH_MAX_M, REACH_GRID_POINTS)
+                model = self._path_loss
+                gain = call("path_loss", model, model.gain_db, d, self._freq_hz)
+                grid = (d, checked("path_loss", model, gain, d.shape[0]))
+                self._grid = grid
+            d, gain = grid
+            above = np.flatnonzero(gain + tx_power_dbm >= self._cutoff_dbm)
+            if above.shape[0] == 0:
+                reach = float(d[0]) * (1.0 + 1e-9)
+            elif above[-1] + 1 >= d.shape[0]:
+                reach = np.inf
+            else:
+                reach = float(d[above[-1] + 1]) * (1.0 + 1e-9)
+            self._reach[tx_power_dbm] = reach
+        return reach
+
+    def _nearby(self, sender: int, reach: float) -> IndexArray | None:
+        """Stations whose x is within ``reach`` of the sender's (sorted; None: all of them)."""
+        period = self._period_x_m
+        if not np.isfinite(reach) or (period is not None and 2.0 * reach >= period):
+            return None
+        xs = self._sorted_x
+        pos = self._snapshot
+        assert pos is not None
+        x0 = float(pos[sender, 0])
+        if period is not None:
+            x0 %= period
+        lo, hi = x0 - reach, x0 + reach
+        if period is None or (lo >= 0.0 and hi < period):
+            idx = self._order[
+                np.searchsorted(xs, lo, side="left") : np.searchsorted(xs, hi, side="right")
+            ]
+        elif lo < 0.0:
+            idx = np.concatenate(
+                (
+                    self._order[: np.searchsorted(xs, hi, side="right")],
+                    self._order[np.searchsorted(xs, lo + period, side="left") :],
+                )
+            )
+        else:
+            idx = np.concatenate(
+                (
+                    self._order[: np.searchsorted(xs, hi - period, side="right")],
+                    self._order[np.searchsorted(xs, lo, side="left") :],
+                )
+            )
+        return np.sort(idx)
+
+    def _gains_of(
+        self, sender: int, idx: IndexArray | None, pos: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Distances (m) and path gains (dB) from ``sender`` to ``idx`` (None: every station),
+        at positions ``pos`` (default: the last snapshot)."""
+        if pos is None:
+            pos = self._snapshot
+        if pos is None:
+            raise PositionsShapeError("LinkTable.refresh() must be called before links()")
+        delta = (pos if idx is None else pos[idx]) - pos[sender]
+        if self._period_x_m is not None:
+            delta[:, 0] = wrapped_offsets_m(delta[:, 0], self._period_x_m)
+        dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        model = self._path_loss
+        gain = call(
+            "path_loss", model, model.gain_db, np.maximum(dist, self._min_distance_m), self._freq_hz
+        )
+        return dist, checked("path_loss", model, gain, dist.shape[0])
+
+    def _all_gains_now(self) -> Callable[[int], tuple[FloatArray, FloatArray]]:
+        """Distances and gains to every station (shape (N,) each) at the current snapshot."""
+        pos = self._snapshot
+        return lambda sender: self._gains_of(sender, None, pos)
 
     def links(self, sender: int, tx_power_dbm: float) -> SenderLinks:
         """Links of ``sender`` at ``tx_power_dbm`` for the positions of the last :meth:`refresh`."""
@@ -178,33 +352,21 @@ class LinkTable:
         found = per_power.get(tx_power_dbm)
         if found is not None:
             return found
-        gains = self._gains[sender]
-        if gains is None:
-            pos = self._snapshot
-            if pos is None:
-                raise PositionsShapeError("LinkTable.refresh() must be called before links()")
-            delta = pos - pos[sender]
-            if self._period_x_m is not None:
-                delta[:, 0] = wrapped_offsets_m(delta[:, 0], self._period_x_m)
-            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-            model = self._path_loss
-            gain = call(
-                "path_loss",
-                model,
-                model.gain_db,
-                np.maximum(dist, self._min_distance_m),
-                self._freq_hz,
-            )
-            gains = (dist, checked("path_loss", model, gain, self._n))
-            self._gains[sender] = gains
-        dist, gain_db = gains
+        reach = self.reach_m(tx_power_dbm)
+        near = self._near[sender]
+        if near is None or near[0] < reach:
+            idx = self._nearby(sender, reach)
+            dist, gain_db = self._gains_of(sender, idx)
+            near = (reach, np.arange(self._n) if idx is None else idx, dist, gain_db)
+            self._near[sender] = near
+        _, idx, dist, gain_db = near
         mean_dbm = gain_db + tx_power_dbm
-        within = mean_dbm >= self._cutoff_dbm
-        within &= self._active
-        within[sender] = False
-        cand = np.flatnonzero(within)
-        cand_dist = dist[cand]
-        cand_dbm = mean_dbm[cand]
+        keep = mean_dbm >= self._cutoff_dbm
+        keep &= self._active[idx]
+        keep &= idx != sender
+        cand = idx[keep]
+        cand_dist = dist[keep]
+        cand_dbm = mean_dbm[keep]
         delay = cand_dist / SPEED_OF_LIGHT_MPS
         found = SenderLinks(
             sender,
@@ -214,10 +376,9 @@ class LinkTable:
             cand_dbm,
             np.power(10.0, cand_dbm / 10.0),
             delay + self._window_base_s,
-            dist,
-            mean_dbm,
-            within,
             self._active,
+            tx_power_dbm,
+            self._all_gains_now(),
         )
         per_power[tx_power_dbm] = found
         return found
@@ -247,13 +408,31 @@ class FadingDraws:
         self._fading = fading
         self._rngs = rngs
         self._n = n_stations
+        self._unity: tuple[FloatArray, FloatArray] | None = None
+        if isinstance(fading, NoFading):  # ζ = 1 and no draws: one read-only row for all
+            ones, zeros = np.ones(n_stations), np.zeros(n_stations)
+            ones.flags.writeable = False
+            zeros.flags.writeable = False
+            self._unity = (ones, zeros)
         self._rows = max(1, FADING_BLOCK_DRAWS // n_stations)
         self._linear: list[FloatArray] = [np.empty((0, n_stations))] * n_stations
         self._db: list[FloatArray] = [np.empty((0, n_stations))] * n_stations
         self._next = [self._rows] * n_stations
 
-    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains ζ (linear) and ``10 log10 ζ`` (dB) of the next frame of ``sender``, (N,) each."""
+    def next_row(
+        self, sender: int, receivers: IndexArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Gains ζ (linear) and ``10 log10 ζ`` (dB) of the next frame of ``sender``.
+
+        Shape (N,) each, or (n,) for the stations ``receivers`` (sorted indices): the row of
+        every station is drawn either way, so the gains do not depend on who is asked for.
+        """
+        unity = self._unity
+        if unity is not None:
+            if receivers is None:
+                return unity
+            n = receivers.shape[0]
+            return unity[0][:n], unity[1][:n]
         k = self._next[sender]
         if k >= self._rows:
             size = self._rows * self._n
@@ -267,14 +446,19 @@ class FadingDraws:
                 self._db[sender] = 10.0 * np.log10(zeta)
             k = 0
         self._next[sender] = k + 1
-        return self._linear[sender][k], self._db[sender][k]
+        if receivers is None:
+            return self._linear[sender][k], self._db[sender][k]
+        return self._linear[sender][k, receivers], self._db[sender][k, receivers]
 
 
 class FadingRows(Protocol):
     """Where the medium takes per-frame gains from: :class:`FadingDraws` or :class:`LinkStages`."""
 
-    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains (linear) and the same in dB of the next frame of ``sender``, (N,) each."""
+    def next_row(
+        self, sender: int, receivers: IndexArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and the same in dB of the next frame of ``sender``: shape (N,) each,
+        or (n,) for the stations ``receivers`` (sorted indices) only."""
         ...
 
 

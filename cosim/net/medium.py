@@ -369,9 +369,24 @@ class Medium:
         power = frame.tx_power_dbm
         links = self._links.links(s, float(self.tx_power_dbm[s]) if power is None else power)
         cand = links.receivers
-        zeta, fade_db = self._fading.next_row(s)
-        rx_dbm = links.mean_rx_dbm + fade_db[cand]
-        rx_mw = links.mean_rx_mw * zeta[cand]
+        if self._out_of_range_wanted:
+            # The out-of-range rows need every station's gain: the whole row, as before.
+            zeta, fade_db = self._fading.next_row(s)
+            rx_dbm = links.mean_rx_dbm + fade_db[cand]
+            rx_mw = links.mean_rx_mw * zeta[cand]
+        else:
+            zeta, fade_db = self._fading.next_row(s, cand)
+            last = links.rx_cache
+            if last is not None and last[0] is fade_db:
+                # The same (frozen) row as this sender's last frame: the same powers.
+                _, rx_dbm, rx_mw = last
+            else:
+                rx_dbm = links.mean_rx_dbm + fade_db
+                rx_mw = links.mean_rx_mw * zeta
+                if not fade_db.flags.writeable:
+                    rx_dbm.flags.writeable = False
+                    rx_mw.flags.writeable = False
+                    links.rx_cache = (fade_db, rx_dbm, rx_mw)
         air = self.air
         empty = not air.frames
         turned_busy = air.begin(fid, s, cand, rx_dbm, rx_mw, links.window_s, now)
