@@ -197,9 +197,9 @@ def pdr_by_distance(sc: Any, bin_m: float = 25.0, max_m: float = 500.0) -> dict[
         outputs.aggregates.finish()
         table = outputs.aggregates.distance_table()
     lo = table["distance_lo_m"]
-    bins = int(round(max_m / bin_m))
+    bins = round(max_m / bin_m)
     width = float(table["distance_hi_m"][0] - lo[0])
-    per = max(1, int(round(bin_m / width)))
+    per = max(1, round(bin_m / width))
     rows = np.zeros(bins)
     received = np.zeros(bins)
     for k in range(bins):
