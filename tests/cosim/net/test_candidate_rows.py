@@ -141,7 +141,7 @@ def test_neighbour_query_finds_exactly_the_stations_above_the_cut_off() -> None:
         pos = np.column_stack([rng.uniform(0.0, 3000.0, n), rng.uniform(-10.0, 10.0, n)])
         pos[7] = pos[6]  # co-located
         active = rng.random(n) > 0.1
-        table = LinkTable(lambda pos=pos: pos, model, FREQ_HZ, n, -95.0, 1.0, 0.0, period)
+        table = LinkTable(pos.copy, model, FREQ_HZ, n, -95.0, 1.0, 0.0, period)
         table.set_active(active)
         table.refresh()
         for power in (23.0, 10.0, -5.0):
