@@ -118,10 +118,15 @@ class BusyRatioTracker:
         w = self.window_s
         k_end = int(end_s // w)
         self._grow(k_end)
+        if stations.shape[0] == 0:
+            return
+        if int(start_s.min() // w) == k_end:  # the usual case: all within the end's window
+            self._acc[k_end][stations] += end_s - start_s
+            return
         k_start = (start_s // w).astype(np.intp)
         same = k_start == k_end
         self._acc[k_end][stations[same]] += end_s - start_s[same]
-        if not np.all(same):
+        if not same.all():
             for i, a, k in zip(
                 stations[~same].tolist(),
                 start_s[~same].tolist(),
