@@ -5,7 +5,7 @@ Plain script (the machine may be shared: figures are noisy, print ``uptime`` bes
     python benchmarks/bench_highway.py target [--sim-s 5]            # 600 vehicles, 5 km
     python benchmarks/bench_highway.py ab --baseline DIR [--sim-s 5] # the same, A B A B
     python benchmarks/bench_highway.py growth [--sim-s 2]            # N = 100 … 1200
-    python benchmarks/bench_highway.py cutoff [--sim-s 10]           # PDR with / without it
+    python benchmarks/bench_highway.py cutoff [--sim-s 5]            # PDR with / without it
     python benchmarks/bench_highway.py profile [--sim-s 2] [--mode network|kernel]
 
 ``--baseline DIR`` is another checkout (e.g. ``git archive main | tar -x -C DIR``): each run
@@ -263,10 +263,10 @@ def main() -> None:
         print(buf.getvalue())
         return
     if args.what == "cutoff":
-        # The kernel's PDR per 25 m bin at the scenario's cut-off and with none (every station
-        # a receiver and an interferer of every frame), same seed.
-        for rec in ("threshold", "sinr"):
-            for cutoff in (-110.0, -400.0):
+        # The kernel's PDR per 25 m bin at the scenario's cut-off and with none (−200 dBm: every
+        # station a receiver and an interferer of every frame), same seed.
+        for rec, cutoffs in (("threshold", (-110.0, -100.0, -200.0)), ("sinr", (-110.0, -200.0))):
+            for cutoff in cutoffs:
                 sc = scenario(600, 5000.0, rec, args.sim_s, (f"radio.cutoff_dbm={cutoff}",))
                 got = pdr_by_distance(sc)
                 got.update(reception=rec, cutoff_dbm=cutoff, load_1min=os.getloadavg()[0])

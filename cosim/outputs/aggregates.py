@@ -70,9 +70,18 @@ class SparseSums:
         if keys.shape[0] == 0:
             return
         k, v = reduce_by_key(keys, values.astype(self.values.dtype, copy=False), self._reduce)
-        self.keys, self.values = reduce_by_key(
-            np.concatenate([self.keys, k]), np.concatenate([self.values, v]), self._reduce
-        )
+        # Merge by binary search, not by sorting everything again: once the keys seen so far
+        # hold most of a batch's, a batch costs O(m log n), not O(n log n).
+        have = self.keys
+        at = np.searchsorted(have, k)
+        found = at < have.shape[0]
+        found[found] = have[at[found]] == k[found]
+        hit = at[found]
+        self.values[hit] = self._reduce(self.values[hit], v[found])
+        if not found.all():
+            new = ~found
+            self.keys = np.insert(have, at[new], k[new])
+            self.values = np.insert(self.values, at[new], v[new])
 
 
 def reduce_by_key(
