@@ -14,7 +14,8 @@ alternating with this one.
 
 Setup: ``scenarios/highway.toml`` (WINNER+ B1, 3 dB log-normal shadowing, no fast fading,
 −85 dBm CCA, −95 dBm noise, 190 B + 30 B at 10 Hz, 18 Mbps, 23 dBm, parked vehicles at equal
-spacing on a wrapped road), ``outputs.frames = "none"``, no awareness. "kernel" is
+spacing on a wrapped road; cut-off −120 dBm for the SINR receiver, −110 dBm for the threshold
+receiver), ``outputs.frames = "none"``, no awareness. "kernel" is
 :class:`cosim.engine.kernel.Simulation` (sensors, sample log, motion ticks, content policy);
 "network" is the same :class:`~cosim.net.medium.Medium`, stations and channel stages with a bare
 beacon process per station — what the MAC/PHY costs alone. Timings are of ``env.run`` only
@@ -73,6 +74,11 @@ def scenario(
     if reception == "threshold":  # the SINR receiver's keys are not the threshold's
         for key in ("error_model", "noise_figure_db"):
             table["channel"].pop(key, None)
+        if not any(s.startswith("radio.cutoff_dbm=") for s in extra):
+            # Interference under -89 dBm (16 dB SIR at the -73 dBm sensitivity of 18 Mbps)
+            # never changes a threshold decision: at -110 dBm its PDR per bin equals that of
+            # a run without cut-off (`cutoff`), and its rows are 12 % cheaper than at -120.
+            table["radio"]["cutoff_dbm"] = -110.0
     return validate_table(table, str(SCENARIO), "highway", SCENARIO.parent)
 
 
@@ -265,7 +271,10 @@ def main() -> None:
     if args.what == "cutoff":
         # The kernel's PDR per 25 m bin at the scenario's cut-off and with none (−200 dBm: every
         # station a receiver and an interferer of every frame), same seed.
-        for rec, cutoffs in (("threshold", (-110.0, -100.0, -200.0)), ("sinr", (-110.0, -200.0))):
+        for rec, cutoffs in (
+            ("threshold", (-110.0, -100.0, -200.0)),
+            ("sinr", (-120.0, -110.0, -200.0)),
+        ):
             for cutoff in cutoffs:
                 sc = scenario(600, 5000.0, rec, args.sim_s, (f"radio.cutoff_dbm={cutoff}",))
                 got = pdr_by_distance(sc)
