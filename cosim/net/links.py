@@ -14,6 +14,11 @@ kinematics (shadowing, fading with memory, post-reception losses). Every stage's
 checked where it is called (:mod:`channel.guard`): a model that raises or returns a wrong
 shape, NaN/inf or negative gains stops the run with one
 :class:`~channel.errors.ChannelStageError` naming the model, the stage and what was wrong.
+
+Why this module is long: the link table's neighbour query (the reach of a power, the sorted-x
+search on a plane and round a wrapped road) and its lazily computed all-station rows belong with
+the candidates they bound, and the per-frame fading rows are the other half of the same
+per-sender contract; split, each half would need the other's private caches.
 """
 
 from __future__ import annotations
@@ -297,7 +302,8 @@ class LinkTable:
             return None
         xs = self._sorted_x
         pos = self._snapshot
-        assert pos is not None
+        if pos is None:
+            raise PositionsShapeError("LinkTable.refresh() must be called before links()")
         x0 = float(pos[sender, 0])
         if period is not None:
             x0 %= period
