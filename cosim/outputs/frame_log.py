@@ -17,7 +17,7 @@ memory (tests, training runs, benchmarks).
 from __future__ import annotations
 
 import operator
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -25,7 +25,8 @@ from numpy.typing import DTypeLike, NDArray
 
 from channel.protocols import LossCause
 from cosim.net.frames import FRAME_COLUMNS, FROM_FRAME, RECEPTION_COLUMNS, Frame
-from cosim.outputs.table_io import MemoryWriter, TableWriter, read_back
+from cosim.outputs.table_io import MemoryWriter, TableWriter, TeeWriter, read_back
+from cosim.outputs.table_read import iter_table
 
 BLOCK_ROWS = 65_536
 """Reception rows per block (one Parquet row group; ~4 MB of columns)."""
@@ -180,10 +181,26 @@ class FrameLog:
         """
         return self._table(self._tx_writer, FRAME_COLUMNS, self._flush_frames)
 
-    def receptions(self) -> dict[str, NDArray[Any]]:
-        """Reception table: columns of :data:`RECEPTION_COLUMNS`, shape (rows,) each (as
-        :meth:`frames`, a streamed log is finished and read back)."""
-        return self._table(self._rx_writer, RECEPTION_COLUMNS, self._flush_receptions)
+    def receptions(self, columns: Sequence[str] | None = None) -> dict[str, NDArray[Any]]:
+        """Reception table: columns of :data:`RECEPTION_COLUMNS` (only ``columns`` if given),
+        shape (rows,) each (as :meth:`frames`, a streamed log is finished and read back)."""
+        dtypes = (
+            RECEPTION_COLUMNS
+            if columns is None
+            else {name: RECEPTION_COLUMNS[name] for name in columns}
+        )
+        return self._table(self._rx_writer, dtypes, self._flush_receptions)
+
+    def iter_receptions(self, columns: Sequence[str]) -> Iterator[dict[str, NDArray[Any]]]:
+        """The reception table's ``columns``, a block at a time: a streamed Parquet or CSV log
+        is read back block by block, so memory is bounded by a block, not by the run."""
+        writer = self._rx_writer
+        if isinstance(writer, (MemoryWriter, TeeWriter)) or writer.path is None:
+            yield self.receptions(columns)
+            return
+        self.finish()
+        dtypes = {name: RECEPTION_COLUMNS[name] for name in columns}
+        yield from iter_table(writer.path, dtypes, columns=columns)
 
     def _table(
         self, writer: TableWriter, dtypes: Mapping[str, DTypeLike], flush: Any

@@ -49,8 +49,33 @@ OMITTED_KEYS = (
 )
 
 
+ONE_REPORT_COLUMNS: tuple[str, ...] = ("cause", "rx_time_s", "created_s", "receiver")
+"""The reception columns the report reads (the rest of the log is never loaded for it)."""
+
+
 def _fmt(value: float) -> str:
     return "NaN" if not np.isfinite(value) else f"{value:.4f}"
+
+
+def delivered_latencies_s(
+    receptions: Mapping[str, NDArray[Any]], receiver_present: NDArray[np.bool_] | None = None
+) -> NDArray[np.float64]:
+    """Reception time − creation time (s) of the decoded rows of a reception table (or block).
+
+    Parameters
+    ----------
+    receptions : mapping of str to ndarray (R,)
+        ``cause``, ``created_s`` and ``rx_time_s`` per (frame, receiver).
+    receiver_present : ndarray of bool, shape (R,), optional
+        Whether each row's receiver existed when the frame arrived; rows where it did not are
+        never deliveries (default: all existed).
+    """
+    cause = np.asarray(receptions["cause"])
+    rx = np.asarray(receptions["rx_time_s"], dtype=float)
+    decoded = (cause == LossCause.NONE.value) & ~np.isnan(rx)
+    if receiver_present is not None:
+        decoded &= np.asarray(receiver_present, dtype=np.bool_)
+    return rx[decoded] - np.asarray(receptions["created_s"], dtype=float)[decoded]
 
 
 def one_report(
@@ -61,7 +86,7 @@ def one_report(
     present_at_creation: NDArray[np.int64],
     receiver_present: NDArray[np.bool_] | None = None,
 ) -> str:
-    """The report text.
+    """The report text from whole tables.
 
     Parameters
     ----------
@@ -75,21 +100,28 @@ def one_report(
     present_at_creation : ndarray of int, shape (F,)
         Vehicles present when each frame was created (its sender included).
     receiver_present : ndarray of bool, shape (R,), optional
-        Whether each reception row's receiver existed when the frame arrived; rows where it did
-        not are never deliveries (default: all existed).
+        As :func:`delivered_latencies_s`.
     """
+    latencies = delivered_latencies_s(receptions, receiver_present)
+    return report_text(scenario_name, sim_time_s, frames, present_at_creation, latencies)
+
+
+def report_text(
+    scenario_name: str,
+    sim_time_s: float,
+    frames: Mapping[str, NDArray[Any]],
+    present_at_creation: NDArray[np.int64],
+    latencies_s: NDArray[np.float64],
+) -> str:
+    """The report text from the frame table and the latencies (s) of every delivery, shape (D,)
+    (gathered a block of the reception log at a time by :func:`delivered_latencies_s`)."""
     intended = np.maximum(np.asarray(present_at_creation, dtype=np.int64) - 1, 0)
     dropped_frame = np.asarray(frames["cause"]) == LossCause.QUEUE_FULL.value
     created = int(intended.sum())
     dropped = int(intended[dropped_frame].sum())
     started = created - dropped
-    cause = np.asarray(receptions["cause"])
-    rx = np.asarray(receptions["rx_time_s"], dtype=float)
-    decoded = (cause == LossCause.NONE.value) & ~np.isnan(rx)
-    if receiver_present is not None:
-        decoded &= np.asarray(receiver_present, dtype=np.bool_)
-    delivered = int(np.count_nonzero(decoded))
-    latencies = np.sort(rx[decoded] - np.asarray(receptions["created_s"], dtype=float)[decoded])
+    delivered = int(latencies_s.size)
+    latencies = np.sort(latencies_s, kind="stable")
     lines = [
         f"Message stats for scenario {scenario_name}",
         f"sim_time: {_fmt(sim_time_s)}",

@@ -23,7 +23,12 @@ from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
 from cosim.outputs.distance_stats import distance_table
 from cosim.outputs.motion_log import MOTION_FILE
-from cosim.outputs.one_report import REPORT_FILE, one_report
+from cosim.outputs.one_report import (
+    ONE_REPORT_COLUMNS,
+    REPORT_FILE,
+    delivered_latencies_s,
+    report_text,
+)
 from cosim.outputs.plots import plot_communication
 from cosim.outputs.scale_plots import plot_scale
 from cosim.outputs.tables import write_csv
@@ -172,26 +177,25 @@ def write_world_outputs(done: CompletedRun, out_dir: Path, *, frames_kept: bool 
     if not frames_kept:
         return
     frames = sim.log.frames()
-    receptions = sim.log.receptions()
     history = done.population
     present = (
         history.count_at(frames["created_s"])
         if history is not None
         else np.full(frames["created_s"].size, len(sim.names), dtype=np.int64)
     )
-    arrived = np.where(
-        np.isnan(receptions["rx_time_s"]), receptions["created_s"], receptions["rx_time_s"]
-    )
-    receiver_present = (
-        history.present(arrived, receptions["receiver"]) if history is not None else None
-    )
-    text = one_report(
+    latencies: list[np.ndarray] = [np.empty(0)]
+    for block in sim.log.iter_receptions(ONE_REPORT_COLUMNS):
+        receiver_present = None
+        if history is not None:
+            arrived = np.where(np.isnan(block["rx_time_s"]), block["created_s"], block["rx_time_s"])
+            receiver_present = history.present(arrived, block["receiver"])
+        latencies.append(delivered_latencies_s(block, receiver_present))
+    text = report_text(
         sim.scenario.name,
         sim.scenario.scenario.duration_s,
         frames,
-        receptions,
         present,
-        receiver_present,
+        np.concatenate(latencies),
     )
     atomic_write_text(out_dir / REPORT_FILE, text)
 

@@ -291,5 +291,5 @@ def read_back(writer: TableWriter, dtypes: Mapping[str, DTypeLike]) -> dict[str,
         return writer.copy.read(list(dtypes))
     if writer.path is None:
         raise RuntimeError("this log was not kept (its format is 'none')")
-    table = read_table(writer.path, dtypes)
+    table = read_table(writer.path, dtypes, columns=list(dtypes))
     return {name: table[name] for name in dtypes}

@@ -28,7 +28,9 @@ def find_table(directory: Path, stem: str) -> Path | None:
 
 
 def read_table(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None = None
+    path: Path,
+    dtypes: Mapping[str, DTypeLike] | None = None,
+    columns: Sequence[str] | None = None,
 ) -> dict[str, NDArray[Any]]:
     """Every row of a CSV or Parquet table as NumPy columns.
 
@@ -39,8 +41,11 @@ def read_table(
     dtypes : mapping of str to dtype, optional
         Types of known columns. Without, CSV columns are integers if every field is one, else
         floats (empty = NaN) if every field is one, else strings; Parquet keeps its types.
+    columns : sequence of str, optional
+        Only these columns (default: all). Parquet reads nothing else, so memory is bounded by
+        the columns asked for.
     """
-    blocks = list(iter_table(path, dtypes))
+    blocks = list(iter_table(path, dtypes, columns=columns))
     if not blocks:
         return {}
     if len(blocks) == 1:
@@ -49,26 +54,34 @@ def read_table(
 
 
 def iter_table(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None = None, block_rows: int = 65536
+    path: Path,
+    dtypes: Mapping[str, DTypeLike] | None = None,
+    block_rows: int = 65536,
+    columns: Sequence[str] | None = None,
 ) -> Iterator[dict[str, NDArray[Any]]]:
-    """The rows of a CSV or Parquet table, a block of at most ``block_rows`` at a time."""
+    """The rows of a CSV or Parquet table (only ``columns`` if given), a block of at most
+    ``block_rows`` at a time."""
     if path.suffix == ".parquet":
-        yield from _iter_parquet(path, dtypes, block_rows)
+        yield from _iter_parquet(path, dtypes, block_rows, columns)
     elif path.suffix == ".csv":
-        yield from _iter_csv(path, dtypes, block_rows)
+        for block in _iter_csv(path, dtypes, block_rows):
+            yield block if columns is None else {name: block[name] for name in columns}
     else:
         raise ValueError(f"{path}: expected a .csv or .parquet table")
 
 
 def _iter_parquet(
-    path: Path, dtypes: Mapping[str, DTypeLike] | None, block_rows: int
+    path: Path,
+    dtypes: Mapping[str, DTypeLike] | None,
+    block_rows: int,
+    columns: Sequence[str] | None = None,
 ) -> Iterator[dict[str, NDArray[Any]]]:
     import pyarrow.parquet as pq
 
     handle = pq.ParquetFile(path)
-    names = handle.schema_arrow.names
+    names = handle.schema_arrow.names if columns is None else list(columns)
     empty = True
-    for batch in handle.iter_batches(batch_size=block_rows):
+    for batch in handle.iter_batches(batch_size=block_rows, columns=names):
         empty = False
         out: dict[str, NDArray[Any]] = {}
         for name, column in zip(names, batch.columns, strict=True):
@@ -79,8 +92,10 @@ def _iter_parquet(
         yield out
     if empty:
         yield {
-            name: np.empty(0, dtype=_empty_dtype(dtypes, name, field.type))
-            for name, field in zip(names, handle.schema_arrow, strict=True)
+            name: np.empty(
+                0, dtype=_empty_dtype(dtypes, name, handle.schema_arrow.field(name).type)
+            )
+            for name in names
         }
 
 
