@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from agents.abnormality import Aggregate, aggregate, hellinger_from_bhattacharyya, symmetric_kl
 from agents.kalman import LOG_2PI, joseph_position_update
 from agents.learning.model import DBNModel
+from agents.noise_scale import NoiseScaleEstimator
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -93,6 +94,11 @@ class MJPFConfig:
     position_noise : PositionNoise
         Whether the position block of Q is the word's own or pooled over words (see
         :class:`PositionNoise`); the rate blocks are always the word's own.
+    noise_window : int
+        Sensor-noise adaptation (:mod:`agents.noise_scale`): 0 = off; N > 0 = R and the extra
+        position noise of Q are multiplied per column by λ ≥ 1, the ratio of the median squared
+        second difference of the last N observations to the training one
+        (``model.noise_reference``), updated after every observed step.
     """
 
     obs_noise_scale: float | tuple[float, ...] = 8.0
@@ -103,6 +109,7 @@ class MJPFConfig:
     kl_smoothing: float = 1e-6
     position_noise: PositionNoise = PositionNoise.POOLED
     jump_probability: float = 0.0
+    noise_window: int = 600
 
 
 @dataclass(frozen=True)
@@ -175,6 +182,13 @@ class MJPF:
             raise MJPFError(f"expected jump_probability in [0, 1), got {cfg.jump_probability}")
         if not 0.0 <= cfg.resample_threshold <= 1.0:
             raise MJPFError(f"expected resample_threshold in [0, 1], got {cfg.resample_threshold}")
+        if cfg.noise_window < 0:
+            raise MJPFError(f"expected noise_window >= 0, got {cfg.noise_window}")
+        if cfg.noise_window and model.noise_reference.size == 0:
+            raise MJPFError(
+                "noise_window > 0 needs the model's noise_reference, which a model file written "
+                "before it existed lacks: learn the model again, or set noise_window = 0"
+            )
         d = model.n_columns
         if cfg.obs_noise_var is None:
             scale = np.broadcast_to(np.asarray(cfg.obs_noise_scale, dtype=np.float64), (d,))
@@ -211,6 +225,16 @@ class MJPF:
         self._pooled = cfg.position_noise is PositionNoise.POOLED
         self._q_pp = np.ascontiguousarray(self._process_cov[:, :d, :d])
         self._q_vp = np.ascontiguousarray(self._process_cov[:, d:, :d])
+        self._r_base = r_diag.copy()
+        self._extra_base = np.asarray(extra, dtype=np.float64).copy()
+        self._q_pp_base = self._q_pp.copy()
+        self.noise_scale = np.ones(d)
+        """λ per column: R = λ · R₀ (1 without adaptation)."""
+        self._noise = (
+            NoiseScaleEstimator(np.asarray(model.noise_reference), cfg.noise_window)
+            if cfg.noise_window
+            else None
+        )
         self._n_words = model.n_words
         # transition rows as one sorted key array: row w spans (w, w + 1], each row's own cumsum
         rows, cols = np.nonzero(model.transition)
@@ -222,10 +246,7 @@ class MJPF:
             cum[starts[w] : starts[w + 1]] = row_cdf
         self._trans_keys = rows + cum
         self._trans_cols = cols.astype(np.int64)
-        # observation support of each state letter, N(z; μ_s, Σ_s + R)
-        s_cov = np.asarray(model.state_covs) + self.obs_cov
-        self._letter_prec = np.linalg.solve(s_cov, np.broadcast_to(np.eye(d), s_cov.shape))
-        self._letter_logdet = np.linalg.slogdet(s_cov)[1]
+        self._set_letter_support()
         self._word_letter = np.asarray(model.word_state_letter)
         word_prior = np.asarray(model.word_counts, dtype=np.float64) / np.sum(model.word_counts)
         self._log_word_prior = np.log(word_prior)
@@ -241,6 +262,32 @@ class MJPF:
         self.log_weights = np.full(n_particles, -np.log(n_particles))
 
     # ------------------------------------------------------------------ helpers
+    def _set_letter_support(self) -> None:
+        """Observation support of each state letter, N(z; μ_s, Σ_s + R), for the current R."""
+        d = self.d
+        s_cov = np.asarray(self.model.state_covs) + self.obs_cov
+        self._letter_prec = np.linalg.solve(s_cov, np.broadcast_to(np.eye(d), s_cov.shape))
+        self._letter_logdet = np.linalg.slogdet(s_cov)[1]
+
+    def _adapt_noise(self, zn: FloatArray) -> None:
+        """Feed the noise estimator with step k's observation; rescale R and Q's extra if λ moved.
+
+        Runs after the step's update, so step k is filtered with the λ of steps < k.
+        """
+        if self._noise is None:
+            return
+        scale = self._noise.push(self.step_index, zn)
+        if np.array_equal(scale, self.noise_scale):
+            return
+        self.noise_scale = scale.copy()
+        d = self.d
+        r_diag = self._r_base * scale
+        self.obs_cov = np.diag(r_diag)
+        self._obs_logdet = float(np.sum(np.log(r_diag)))
+        self._q_pp = self._q_pp_base.copy()
+        self._q_pp[:, np.arange(d), np.arange(d)] += self._extra_base * (scale - 1.0)
+        self._set_letter_support()
+
     def _word_log_support(self, zn: FloatArray) -> FloatArray:
         """ln p(W | Z) up to a constant: word prior × N(z; state letter of W, Σ_s + R)."""
         diff = zn - np.asarray(self.model.state_means)
@@ -313,7 +360,9 @@ class MJPF:
                     self.step_index, self.step_index * self.dt_s, False, nan_state, nan_state,
                     -1, float("nan"), float("nan"), float(self.n_particles), False,
                 )  # fmt: skip
-            return self._initialise(zn)
+            first = self._initialise(zn)
+            self._adapt_noise(zn)
+            return first
 
         prior_w = self.weights
         # discrete prediction: sample the next word of every particle from its transition row
@@ -411,6 +460,7 @@ class MJPF:
             new_words, post_mean, pu.posterior_pp, cov_id
         )  # fmt: skip
         self.weights, self.log_weights = w, log_w
+        self._adapt_noise(zn)
         return StepResult(
             self.step_index, self.step_index * self.dt_s, True, predicted, updated, word,
             theta, discrete, ess, bool(resampled), log_pred,
@@ -422,8 +472,10 @@ class MJPF:
 
     @property
     def process_cov(self) -> FloatArray:
-        """The per-word Q (W, 2d, 2d) the filter actually uses (pooling and extra included)."""
-        return self._process_cov.copy()
+        """The per-word Q (W, 2d, 2d) the filter uses now (pooling, extra and λ included)."""
+        out = self._process_cov.copy()
+        out[:, : self.d, : self.d] = self._q_pp
+        return out
 
     def step_at(self, step: int, observation: FloatArray | None) -> list[StepResult]:
         """Apply an observation stamped with step index ``step`` (k = round(t / dt_s)).

@@ -11,7 +11,7 @@ import hashlib
 import os
 import tempfile
 import zipfile
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +24,10 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 FORMAT_VERSION = 1
+
+OPTIONAL_FIELDS = ("noise_reference",)
+"""Fields added after version 1 shipped: absent from older files of the same version, which
+load with the field's default (the checksum covers the fields a file holds)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +63,11 @@ class DBNModel:
     innovation_var : (d,) float array
         Training one-step prediction error variance per column (the within-word variance of
         ``Ẋ Δk``, averaged over samples), normalised²; the MJPF scales its R from it.
+    noise_reference : (d,) or (0,) float array
+        Median of the squared second differences of the normalised training observations
+        (:func:`agents.noise_scale.noise_reference`), normalised²: the sensor-noise level the
+        MJPF's run-time noise estimate compares against. Empty in files written before it
+        existed (:data:`OPTIONAL_FIELDS`); such a model filters as before but cannot adapt.
     """
 
     dt_s: float
@@ -79,6 +88,7 @@ class DBNModel:
     transition: FloatArray
     word_mean_dwell_steps: FloatArray
     innovation_var: FloatArray
+    noise_reference: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -120,6 +130,13 @@ class DBNModel:
                 raise ModelFormatError(f"expected {name} of shape {shape}, got {actual}")
         if np.any(~(self.innovation_var > 0.0)):
             raise ModelFormatError("expected a positive innovation_var")
+        if self.noise_reference.shape not in ((d,), (0,)):
+            raise ModelFormatError(
+                f"expected noise_reference of shape ({d},) or (0,), "
+                f"got {self.noise_reference.shape}"
+            )
+        if np.any(~(self.noise_reference > 0.0)):
+            raise ModelFormatError("expected a positive noise_reference")
         if not self.dt_s > 0.0:
             raise ModelFormatError(f"expected a positive dt_s, got {self.dt_s}")
         if np.any(self.word_state_letter < 0) or np.any(self.word_state_letter >= n_s):
@@ -145,8 +162,16 @@ class DBNModel:
         return Bounds(low=self.bounds_low, span=self.bounds_span)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """Every field as an array, in field order (dt_s as a 0-d float64 array)."""
-        return {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        """Every field as an array, in field order (dt_s as a 0-d float64 array).
+
+        An optional field left at its empty default is omitted, so a model loaded from an older
+        file has the checksum that file stores.
+        """
+        out = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        for name in OPTIONAL_FIELDS:
+            if out[name].size == 0:
+                del out[name]
+        return out
 
     def checksum(self) -> str:
         """SHA-256 hex digest of every field's name, dtype, shape and bytes."""
@@ -202,10 +227,14 @@ class DBNModel:
                     raise ModelFormatError(
                         f"{path}: expected model format version {FORMAT_VERSION}, got {version}"
                     )
-                missing = [n for n in [*names, "checksum"] if n not in data.files]
+                missing = [
+                    n
+                    for n in [*names, "checksum"]
+                    if n not in data.files and n not in OPTIONAL_FIELDS
+                ]
                 if missing:
                     raise ModelFormatError(f"{path}: missing fields {missing}")
-                arrays = {n: data[n] for n in names}
+                arrays = {n: data[n] for n in names if n in data.files}
                 stored = str(data["checksum"])
         except FileNotFoundError:
             raise

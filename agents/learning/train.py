@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.learning.errors import LearningError
+from agents.noise_scale import noise_reference
 from agents.learning.gng import GNGConfig, fit_gng, nearest_node
 from agents.learning.model import DBNModel
 from agents.learning.normalisation import check_observations, fit_bounds
@@ -211,4 +212,5 @@ def train(
         word_mean_dwell_steps=mean_dwell_steps(words.of_sample, n_w),
         innovation_var=one_step_error_var(rates, words.of_sample, control, dt_s)
         + config.innovation_floor_var,
+        noise_reference=noise_reference(bounds.normalise(raw)) + config.innovation_floor_var,
     )

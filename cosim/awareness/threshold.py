@@ -82,6 +82,7 @@ def mjpf_config(awareness: AwarenessSection, model: DBNModel) -> MJPFConfig:
         aggregate=Aggregate(awareness.aggregate),
         position_noise=PositionNoise(awareness.position_noise),
         jump_probability=awareness.jump_probability,
+        noise_window=awareness.noise_window,
     )
 
 

@@ -33,6 +33,7 @@ class CalibratedDefaults:
     derivative_nodes: int = 4
     obs_noise_scale: float = float(_FILTER.obs_noise_scale)  # type: ignore[arg-type]
     jump_probability: float = _FILTER.jump_probability
+    noise_window: int = _FILTER.noise_window
     aggregate: str = str(_FILTER.aggregate)
     """Not calibrated (the likelihood does not depend on it): with the minimum, each step's θ
     is a monotone function of the best particle's Bhattacharyya distance, so θ says whether
@@ -134,6 +135,14 @@ class AwarenessSection:
             "rad, W); overrides obs_noise_scale when given",
             gt=0.0,
             each=True,
+        ),
+    )
+    noise_window: int = field(
+        default=DEFAULT_FILTER.noise_window,
+        metadata=meta(
+            "sensor-noise adaptation: 0 = off; N = R is widened per column by the ratio of the "
+            "median squared second difference of the last N observations to the training one",
+            min=0,
         ),
     )
     position_noise: str = field(
