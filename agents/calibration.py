@@ -18,7 +18,14 @@ detector that sees nothing:
    where θ (the Hellinger distance between prior and likelihood, dominated then by their
    different widths) is ≈ 0.8 on normal driving and the paper's threshold (2 × the normal
    mean) is above 1. The constraint fixes θ's scale; within it the likelihood chooses.
-3. **The quantisation-error knee** (Kneedle on the QE of each GNG over :data:`STATE_GRID`) is
+3. **Noise-adaptation window: held-out one-step predictive log-likelihood** at the values of
+   1–2, over :data:`WINDOW_GRID` (samples; 0 = no adaptation), same θ constraint. The held-out
+   run has the training noise, so this asks what the estimator of :mod:`agents.noise_scale`
+   costs or gains when the sensors are as in training: its median's sampling noise above 1
+   widens R at random (short windows pay for that), and per column it widens R where the
+   held-out run's second differences exceed the training ones. Measured: the likelihood rises
+   with the window and is above that of no adaptation from 300 samples on.
+4. **The quantisation-error knee** (Kneedle on the QE of each GNG over :data:`STATE_GRID`) is
    computed and reported but does not choose: on the carts' data it lies at 20 state nodes,
    whose held-out likelihood is lower than that of the count chosen in 2 (35).
 
@@ -50,6 +57,8 @@ SCALE_GRID = (2.0, 4.0, 8.0, 16.0)
 """R as multiples of the training one-step error variance (factors of 2: the choice is stable)."""
 JUMP_GRID = (0.0, 0.002, 0.005, 0.02)
 """Jump probabilities ε tried."""
+WINDOW_GRID = (0, 300, 600, 1200, 2400)
+"""Noise-adaptation windows tried, samples (0 = off; 30 s to 4 min at 10 Hz)."""
 PAPER_NORMAL_THETA = 0.2
 """The paper's mean θ on normal driving; the paper's threshold 0.4 is twice it."""
 MIN_MEDIAN_DWELL_STEPS = 2.0
@@ -68,6 +77,7 @@ class Grids:
     derivative: tuple[int, ...] = DERIVATIVE_GRID
     scale: tuple[float, ...] = SCALE_GRID
     jump: tuple[float, ...] = JUMP_GRID
+    window: tuple[int, ...] = WINDOW_GRID
 
 
 @dataclass(frozen=True)
@@ -90,6 +100,7 @@ class GridPoint:
     jump_probability: float
     log_likelihood: float
     mean_theta: tuple[float, ...]
+    noise_window: int = 0
 
     @property
     def admissible(self) -> bool:
@@ -105,22 +116,28 @@ class CalibrationReport:
     ----------
     state_nodes, derivative_nodes : int
     obs_noise_scale, jump_probability : float
+    noise_window : int
     state_qe : tuple of float
         Quantisation error of the state GNG at each count of the state grid, summed over
         vehicles; ``state_knee`` is the Kneedle knee of that curve (reported, not used).
     median_dwell_steps : dict of (int, int) to float
         Sample-weighted median word dwell (worst vehicle) per (state, derivative) count tried.
     grid : tuple of GridPoint
+        Stage 2 (``noise_window`` 0).
+    window_grid : tuple of GridPoint
+        Stage 3, at the values of stage 2.
     """
 
     state_nodes: int
     derivative_nodes: int
     obs_noise_scale: float
     jump_probability: float
+    noise_window: int
     state_qe: tuple[float, ...]
     state_knee: int
     median_dwell_steps: dict[tuple[int, int], float]
     grid: tuple[GridPoint, ...]
+    window_grid: tuple[GridPoint, ...]
 
 
 def knee_index(x: Sequence[float], y: Sequence[float]) -> int:
@@ -186,6 +203,7 @@ def heldout_point(
         jump_probability=config.jump_probability,
         log_likelihood=float(np.mean(lls)),
         mean_theta=tuple(thetas),
+        noise_window=config.noise_window,
     )
 
 
@@ -262,7 +280,12 @@ def calibrate(
                 heldout_point(
                     models,
                     series,
-                    MJPFConfig(obs_noise_scale=scale, jump_probability=eps, aggregate=aggregate),
+                    MJPFConfig(
+                        obs_noise_scale=scale,
+                        jump_probability=eps,
+                        aggregate=aggregate,
+                        noise_window=0,
+                    ),
                     n_particles,
                     filter_rng,
                 ),
@@ -278,13 +301,41 @@ def calibrate(
             f"no setting of the grid keeps the held-out mean θ at or below {PAPER_NORMAL_THETA}"
         )
     best = max(admissible, key=lambda p: p.log_likelihood)
+    config = with_nodes(base, best.state_nodes, best.derivative_nodes)
+    models = [train(training[n], dt_s, config, model_rng(v)) for v, n in enumerate(names)]
+    window_points = tuple(
+        heldout_point(
+            models,
+            series,
+            MJPFConfig(
+                obs_noise_scale=best.obs_noise_scale,
+                jump_probability=best.jump_probability,
+                aggregate=aggregate,
+                noise_window=window,
+            ),
+            n_particles,
+            filter_rng,
+        )
+        for window in g.window
+    )
+    chosen = max(
+        (p for p in window_points if p.admissible),
+        key=lambda p: p.log_likelihood,
+        default=None,
+    )
+    if chosen is None:
+        raise CalibrationError(
+            f"no noise window keeps the held-out mean θ at or below {PAPER_NORMAL_THETA}"
+        )
     return CalibrationReport(
         state_nodes=best.state_nodes,
         derivative_nodes=best.derivative_nodes,
         obs_noise_scale=best.obs_noise_scale,
         jump_probability=best.jump_probability,
+        noise_window=chosen.noise_window,
         state_qe=state_qe,
         state_knee=g.state[knee_index(g.state, state_qe)],
         median_dwell_steps=dwell,
         grid=tuple(points),
+        window_grid=window_points,
     )

@@ -109,7 +109,7 @@ class MJPFConfig:
     kl_smoothing: float = 1e-6
     position_noise: PositionNoise = PositionNoise.POOLED
     jump_probability: float = 0.0
-    noise_window: int = 600
+    noise_window: int = 2400
 
 
 @dataclass(frozen=True)

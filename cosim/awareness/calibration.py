@@ -72,6 +72,7 @@ def report_text(report: CalibrationReport) -> str:
         f"derivative_nodes = {report.derivative_nodes}",
         f"obs_noise_scale = {report.obs_noise_scale:g}",
         f"jump_probability = {report.jump_probability:g}",
+        f"noise_window = {report.noise_window}",
         "",
         f"state-GNG quantisation error per count: {report.state_qe} (knee at {report.state_knee})",
         "median word dwell (samples) per (state, derivative) nodes: "
@@ -85,6 +86,11 @@ def report_text(report: CalibrationReport) -> str:
             f"{p.state_nodes:5d} {p.derivative_nodes:5d} {p.obs_noise_scale:5g} "
             f"{p.jump_probability:6g} {p.log_likelihood:11.4f}  {thetas:18s}  {p.admissible}"
         )
+    lines.append("")
+    lines.append("noise window  held-out ll  mean θ per vehicle  admissible")
+    for p in report.window_grid:
+        thetas = " ".join(f"{t:.3f}" for t in p.mean_theta)
+        lines.append(f"{p.noise_window:12d} {p.log_likelihood:11.4f}  {thetas:18s}  {p.admissible}")
     return "\n".join(lines)
 
 
