@@ -350,5 +350,12 @@ def check_compatible(models: ModelSet, scenario: Scenario) -> None:
         problems.append(
             f"models sampled every {models.models[0].dt_s} s, the scenario every {dt_s} s"
         )
+    awareness = scenario.awareness
+    if awareness.noise_window and any(m.noise_reference.size == 0 for m in models.models):
+        problems.append(
+            f"models from {models.source or 'model_dir'} predate the sensor-noise reference "
+            f"that awareness.noise_window = {awareness.noise_window} needs; learn them again "
+            "with cosim train, or set awareness.noise_window = 0"
+        )
     if problems:
         raise ModelFileError(f"{scenario.source}: " + "; ".join(problems))

@@ -176,6 +176,9 @@ def test_vectorised_mjpf_equals_loop(noise: PositionNoise, aggregate: Aggregate)
     n_resampled = 0
     for k in range(1, obs.shape[0]):
         z = None if (k % 9 == 0 or 40 <= k < 45) else obs[k]
+        # the noise adaptation (tested in test_noise_scale) rescales R and Q between steps:
+        # the loop filters with the values the vectorised filter will use at this step
+        loop.r, loop.q = filt.obs_cov.copy(), filt.process_cov
         got = filt.step(z)
         want = loop.step(z)
         np.testing.assert_allclose(got.predicted_state, want["predicted"] * span + low, atol=1e-9)
@@ -194,3 +197,4 @@ def test_vectorised_mjpf_equals_loop(noise: PositionNoise, aggregate: Aggregate)
         for i in range(filt.n_particles):
             np.testing.assert_allclose(covs[i], loop.covs[i][:d, :d], atol=1e-12)
     assert n_resampled >= 5  # the comparison exercised resampling
+    assert np.max(filt.noise_scale) > 1.0  # ... and a rescaled R (the stop's second differences)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from agents.learning import FORMAT_VERSION, DBNModel, ModelFormatError, TrainConfig, train
-from agents.mjpf import run
+from agents.mjpf import MJPF, MJPFConfig, MJPFError, run
 from tests.agents.learning.synthetic import DT_S, simulate_run, standard_scenario
 
 
@@ -141,3 +141,29 @@ def test_inconsistent_shapes_rejected() -> None:
     model = standard_scenario().model
     with pytest.raises(ModelFormatError):
         replace(model, word_control=np.zeros((model.n_words + 1, model.n_columns)))
+
+
+def test_a_file_written_before_noise_reference_loads_and_filters_without_adaptation(
+    tmp_path: Path,
+) -> None:
+    """A version-1 file of the old layout (no noise_reference): its own checksum still holds;
+    the MJPF filters with it when adaptation is off and names the remedy when it is on."""
+    sc = standard_scenario()
+    old = tmp_path / "old.dbn"
+    # saving a model whose optional field is empty writes exactly the old layout
+    replace(sc.model, noise_reference=np.zeros(0)).save(old)
+    with np.load(old, allow_pickle=False) as data:
+        assert "noise_reference" not in data.files
+        stored = str(data["checksum"])
+    loaded = DBNModel.load(old)
+    assert loaded.noise_reference.size == 0
+    assert loaded.checksum() == stored
+    assert sc.model.noise_reference.shape == (4,)
+    obs = sc.normal_lap.observations[:100]
+    off = MJPFConfig(noise_window=0)
+    np.testing.assert_array_equal(
+        run(loaded, obs, 30, np.random.default_rng(1), off).theta,
+        run(sc.model, obs, 30, np.random.default_rng(1), off).theta,
+    )
+    with pytest.raises(MJPFError, match="noise_reference.*noise_window = 0"):
+        MJPF(loaded, 30, np.random.default_rng(1))

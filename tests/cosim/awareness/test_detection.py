@@ -70,3 +70,29 @@ def test_auc_does_not_increase_as_k_decreases(model_dir: Path) -> None:
     # measured 0.997-0.999 at every K: the calibrated filter holds its last θ through the losses
     # of this ~10 dB margin without losing the ranking, so Rayleigh is no longer clearly worse
     # (the old defaults gave 0.87 -> 0.83); the trend test above is what remains
+
+
+DOUBLED_NOISE = (
+    "sensing.position_noise_m=0.04",
+    "sensing.steering_noise_rad=0.004",
+    "sensing.power_noise_w=20.0",
+)
+"""Twice the training run's sensor noise (benchmarks/bench_detection.py's ``noise`` family)."""
+
+
+def test_noise_adaptation_keeps_the_normal_level_when_the_sensors_are_twice_as_noisy(
+    model_dir: Path,
+) -> None:
+    """The threshold comes from a held-out run with the training noise; without adaptation
+    the noisier normal samples exceed it (measured: normal θ 0.29, ACC 0.66 against 0.87 for
+    a detector that never fires, 20 false alarms per minute); with the default window the
+    filter widens R by the measured noise ratio (normal θ 0.15, ACC 0.97, 2.3 per minute)."""
+    base = [f"awareness.model_dir={model_dir}", "radio.ideal=true", *SHORT, *DOUBLED_NOISE]
+    on = metrics_of(base)[("follower", "leader")]
+    assert float(on["mean_theta_normal"]) <= 0.18
+    assert float(on["acc"]) >= float(on["acc_never_fire"]) + 0.08
+    assert float(on["false_alarms_per_minute"]) < 4.0
+    assert float(on["auc"]) >= 0.98
+    off = metrics_of([*base, "awareness.noise_window=0"])[("follower", "leader")]
+    assert float(off["mean_theta_normal"]) > 0.25
+    assert float(off["acc"]) < float(off["acc_never_fire"])

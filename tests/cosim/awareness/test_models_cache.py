@@ -6,12 +6,14 @@ import json
 import os
 import shutil
 import stat
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from awareness_paths import EMERGENCY, SCENARIOS
 
+from agents.learning import DBNModel
 from cosim.api import load_scenario
 from cosim.awareness.models import load_models, obtain_models
 from cosim.awareness.threshold import operating_thresholds
@@ -145,3 +147,17 @@ def test_an_old_model_set_loads_and_the_paper_threshold_names_its_version(
     paper = load_scenario(EMERGENCY, [f"awareness.model_dir={old}"])
     with pytest.raises(ModelFileError, match=r"version 1 .*held-out.*version 2"):
         operating_thresholds(models, paper.awareness)
+
+
+def test_models_without_a_noise_reference_name_the_key_that_needs_it(
+    model_dir: Path, tmp_path: Path
+) -> None:
+    old = tmp_path / "before_noise_reference"
+    shutil.copytree(model_dir, old)
+    for name in ("leader", "follower"):
+        path = old / f"{name}.npz"
+        replace(DBNModel.load(path), noise_reference=np.zeros(0)).save(path)
+    without = load_scenario(EMERGENCY, [f"awareness.model_dir={old}", "awareness.noise_window=0"])
+    assert obtain_models(without).models[0].noise_reference.size == 0
+    with pytest.raises(ModelFileError, match=r"noise reference.*awareness\.noise_window = 0"):
+        obtain_models(load_scenario(EMERGENCY, [f"awareness.model_dir={old}"]))
