@@ -10,7 +10,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.learning.errors import LearningError
-from agents.noise_scale import noise_reference
 from agents.learning.gng import GNGConfig, fit_gng, nearest_node
 from agents.learning.model import DBNModel
 from agents.learning.normalisation import check_observations, fit_bounds
@@ -24,6 +23,7 @@ from agents.learning.words import (
     transition_matrix,
     word_dynamics,
 )
+from agents.noise_scale import noise_reference
 
 FloatArray = NDArray[np.float64]
 

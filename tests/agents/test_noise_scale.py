@@ -36,7 +36,8 @@ def test_second_differences_remove_a_linear_trend_exactly() -> None:
     noise = rng.normal(0.0, 0.1, size=(500, 3))
     k = np.arange(500, dtype=np.float64)[:, None]
     trend = 5.0 + np.array([0.3, -2.0, 7.0]) * k
-    np.testing.assert_allclose(second_differences(noise + trend), second_differences(noise), atol=1e-9)
+    diffs = second_differences(noise + trend)
+    np.testing.assert_allclose(diffs, second_differences(noise), atol=1e-9)
     np.testing.assert_allclose(noise_reference(noise + trend), noise_reference(noise), rtol=1e-6)
 
 

@@ -165,5 +165,5 @@ def test_a_file_written_before_noise_reference_loads_and_filters_without_adaptat
         run(loaded, obs, 30, np.random.default_rng(1), off).theta,
         run(sc.model, obs, 30, np.random.default_rng(1), off).theta,
     )
-    with pytest.raises(MJPFError, match="noise_reference.*noise_window = 0"):
+    with pytest.raises(MJPFError, match=r"noise_reference.*noise_window = 0"):
         MJPF(loaded, 30, np.random.default_rng(1))
