@@ -24,7 +24,7 @@ detector that sees nothing:
    costs or gains when the sensors are as in training: its median's sampling noise above 1
    widens R at random (short windows pay for that), and per column it widens R where the
    held-out run's second differences exceed the training ones. Measured: the likelihood rises
-   with the window and is above that of no adaptation from 300 samples on.
+   with the window and is above that of no adaptation from 600 samples on.
 4. **The quantisation-error knee** (Kneedle on the QE of each GNG over :data:`STATE_GRID`) is
    computed and reported but does not choose: on the carts' data it lies at 20 state nodes,
    whose held-out likelihood is lower than that of the count chosen in 2 (35).

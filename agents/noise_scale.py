@@ -17,8 +17,8 @@ noise: white noise of variance σ² gives ``Var Δ²z = 6 σ²``. The scale is a
 with the training median stored in the model (``DBNModel.noise_reference``). A ratio of
 medians of squares is exact for a scale family (noise n·s has median (n·s)² = s² × median n²),
 does not assume Gaussian noise, and has a 50 % breakdown point: the emergency stop (≈ 8 s of
-braking, standing and re-accelerating, where Δ² carries the manoeuvre) is ≈ 13 % of a 60 s
-window, which moves the median by a fraction of its sampling error instead of the ×2 it would
+braking, standing and re-accelerating, where Δ² carries the manoeuvre) is ≈ 13 % of 60 s of
+samples, which moves the median by a fraction of its sampling error instead of the ×2 it would
 move a mean. λ is clipped at 1: the filter never becomes narrower than the likelihood the
 calibration chose (a narrower R could also leave the pooled Q indefinite, see
 :func:`agents.mjpf.shrink_cross_covariance`), so a run with the training noise filters exactly

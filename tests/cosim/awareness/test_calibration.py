@@ -11,7 +11,13 @@ from cosim.awareness.calibration import calibrate_scenario, report_text
 from cosim.config.awareness_section import DEFAULT_FILTER, AwarenessSection
 from cosim.config.scenario import load_scenario
 
-NEIGHBOURS = Grids(state=(20, 35, 45), derivative=(2, 4, 6), scale=(4.0, 8.0), jump=(0.0, 0.002))
+NEIGHBOURS = Grids(
+    state=(20, 35, 45),
+    derivative=(2, 4, 6),
+    scale=(4.0, 8.0),
+    jump=(0.0, 0.002),
+    window=(0, 1200, 2400),
+)
 """The defaults and their neighbours on each grid (the full grids: ~3 min CPU, see the docs)."""
 
 
@@ -23,12 +29,14 @@ def test_procedure_on_the_training_scenario_gives_the_defaults() -> None:
         report.derivative_nodes,
         report.obs_noise_scale,
         report.jump_probability,
+        report.noise_window,
     )
     want = (
         DEFAULT_FILTER.state_nodes,
         DEFAULT_FILTER.derivative_nodes,
         DEFAULT_FILTER.obs_noise_scale,
         DEFAULT_FILTER.jump_probability,
+        DEFAULT_FILTER.noise_window,
     )
     assert chosen == want, report_text(report)
     section = AwarenessSection()
@@ -37,6 +45,7 @@ def test_procedure_on_the_training_scenario_gives_the_defaults() -> None:
         section.derivative_nodes,
         section.obs_noise_scale,
         section.jump_probability,
+        section.noise_window,
         section.aggregate,
     ) == (*want, DEFAULT_FILTER.aggregate)
     # the criteria behind it: the dwell rule rejected 6 derivative nodes, the θ constraint
@@ -47,6 +56,10 @@ def test_procedure_on_the_training_scenario_gives_the_defaults() -> None:
     best = max(admissible, key=lambda p: p.log_likelihood)
     others = [p for p in admissible if p.state_nodes != best.state_nodes]
     assert best.log_likelihood > max(p.log_likelihood for p in others)
+    # stage 3: adapting to the sensor noise predicts the held-out run better than not, and the
+    # likelihood rises with the window
+    by_window = {p.noise_window: p.log_likelihood for p in report.window_grid}
+    assert by_window[0] < by_window[1200] < by_window[2400]
 
 
 def test_kneedle_on_a_known_curve() -> None:
