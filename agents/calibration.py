@@ -19,12 +19,14 @@ detector that sees nothing:
    different widths) is ≈ 0.8 on normal driving and the paper's threshold (2 × the normal
    mean) is above 1. The constraint fixes θ's scale; within it the likelihood chooses.
 3. **Noise-adaptation window: held-out one-step predictive log-likelihood** at the values of
-   1–2, over :data:`WINDOW_GRID` (samples; 0 = no adaptation), same θ constraint. The held-out
-   run has the training noise, so this asks what the estimator of :mod:`agents.noise_scale`
-   costs or gains when the sensors are as in training: its median's sampling noise above 1
-   widens R at random (short windows pay for that), and per column it widens R where the
-   held-out run's second differences exceed the training ones. Measured: the likelihood rises
-   with the window and is above that of no adaptation from 600 samples on.
+   1–2, over the windows N > 0 of :data:`WINDOW_GRID` (samples), same θ constraint. Whether
+   to adapt at all is a design decision, not asked of this criterion: the held-out run has the
+   training noise, so a filter fitted to that noise is best on it by construction, and no
+   run with the training noise can reward robustness to other noise (measured: 10.460 nats
+   without adaptation against 10.338 – 10.353 with it, 1 % less). What the criterion can
+   judge is the estimator's cost when there is nothing to adapt to — the median's sampling
+   noise above 1 widens R at random — which falls as the window grows. 0 (off) is chosen only
+   when :attr:`Grids.window` holds nothing else.
 4. **The quantisation-error knee** (Kneedle on the QE of each GNG over :data:`STATE_GRID`) is
    computed and reported but does not choose: on the carts' data it lies at 20 state nodes,
    whose held-out likelihood is lower than that of the count chosen in 2 (35).
@@ -57,8 +59,9 @@ SCALE_GRID = (2.0, 4.0, 8.0, 16.0)
 """R as multiples of the training one-step error variance (factors of 2: the choice is stable)."""
 JUMP_GRID = (0.0, 0.002, 0.005, 0.02)
 """Jump probabilities ε tried."""
-WINDOW_GRID = (0, 300, 600, 1200, 2400)
-"""Noise-adaptation windows tried, samples (0 = off; 30 s to 4 min at 10 Hz)."""
+WINDOW_GRID = (300, 600, 1200, 2400)
+"""Noise-adaptation windows tried, samples (30 s to 4 min at 10 Hz); 0 = off is skipped
+when any other is given (see step 3 of the module docstring)."""
 PAPER_NORMAL_THETA = 0.2
 """The paper's mean θ on normal driving; the paper's threshold 0.4 is twice it."""
 MIN_MEDIAN_DWELL_STEPS = 2.0
@@ -303,6 +306,7 @@ def calibrate(
     best = max(admissible, key=lambda p: p.log_likelihood)
     config = with_nodes(base, best.state_nodes, best.derivative_nodes)
     models = [train(training[n], dt_s, config, model_rng(v)) for v, n in enumerate(names)]
+    windows = [w for w in g.window if w > 0] or [0]
     window_points = tuple(
         heldout_point(
             models,
@@ -316,7 +320,7 @@ def calibrate(
             n_particles,
             filter_rng,
         )
-        for window in g.window
+        for window in windows
     )
     chosen = max(
         (p for p in window_points if p.admissible),

@@ -37,6 +37,11 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
+NOISE_SCALE_TOLERANCE = 0.005
+"""The filter applies a new noise ratio λ (rebuilding R, Q and the letters' support) when a
+column moved by more than this fraction since the last one applied: the median moves a little
+at nearly every step, and R 0.5 % off moves θ by well under its sampling noise."""
+
 DEFAULT_N_PARTICLES = 150
 """Particle count used by the validation (≈ 180 µs per step on the 2-core test machine)."""
 
@@ -272,12 +277,13 @@ class MJPF:
     def _adapt_noise(self, zn: FloatArray) -> None:
         """Feed the noise estimator with step k's observation; rescale R and Q's extra if λ moved.
 
-        Runs after the step's update, so step k is filtered with the λ of steps < k.
+        Runs after the step's update, so step k is filtered with the λ of steps < k. The λ
+        applied (``noise_scale``) follows the estimate to within :data:`NOISE_SCALE_TOLERANCE`.
         """
         if self._noise is None:
             return
         scale = self._noise.push(self.step_index, zn)
-        if np.array_equal(scale, self.noise_scale):
+        if np.all(np.abs(scale - self.noise_scale) <= NOISE_SCALE_TOLERANCE * self.noise_scale):
             return
         self.noise_scale = scale.copy()
         d = self.d

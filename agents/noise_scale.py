@@ -58,6 +58,19 @@ def noise_reference(z: FloatArray) -> FloatArray:
     return np.asarray(np.median(diff**2, axis=0), dtype=np.float64)
 
 
+def column_median(rows: FloatArray) -> FloatArray:
+    """Median of each row of a (d, n) array, (d,) — ``np.median(rows, axis=1)`` by one partition.
+
+    ``np.median`` along an axis of a C-ordered (n, d) buffer is ≈ 8× slower at n = 2400.
+    """
+    n = rows.shape[1]
+    half = n // 2
+    if n % 2:
+        return np.asarray(np.partition(rows, half, axis=1)[:, half], dtype=np.float64)
+    part = np.partition(rows, (half - 1, half), axis=1)
+    return np.asarray(0.5 * (part[:, half - 1] + part[:, half]), dtype=np.float64)
+
+
 class NoiseScaleEstimator:
     """Windowed ratio-of-medians estimate of the sensor-noise variance ratio λ (see module).
 
@@ -80,7 +93,7 @@ class NoiseScaleEstimator:
         self.reference = ref
         self.window = int(window)
         self.min_samples = min(int(min_samples), self.window)
-        self._buffer = np.zeros((self.window, ref.size))
+        self._buffer = np.zeros((ref.size, self.window))  # (d, N): each column contiguous
         self._count = 0
         self._last: list[tuple[int, FloatArray]] = []
         self.scale: FloatArray = np.ones(ref.size)
@@ -97,10 +110,10 @@ class NoiseScaleEstimator:
         self._last.append((step, zv))
         if len(self._last) == 3 and self._last[0][0] == step - 2 and self._last[1][0] == step - 1:
             diff = zv - 2.0 * self._last[1][1] + self._last[0][1]
-            self._buffer[self._count % self.window] = diff * diff
+            self._buffer[:, self._count % self.window] = diff * diff
             self._count += 1
             n = min(self._count, self.window)
             if n >= self.min_samples:
-                ratio = np.median(self._buffer[:n], axis=0) / self.reference
+                ratio = column_median(self._buffer[:, :n]) / self.reference
                 self.scale = np.maximum(ratio, 1.0)
         return self.scale

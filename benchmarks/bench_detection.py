@@ -121,15 +121,18 @@ def main() -> int:
                 values = [r[key] for r in rows if r.get(key) is not None]
                 if values:
                     summary[key] = interval([float(v) for v in values])
+            summary["acc_minus_never_fire"] = interval(
+                [float(r["acc"]) - float(r["acc_never_fire"]) for r in rows]
+            )
             summary["not_detected"] = sum(1 for r in rows if not r["detected"])
             results[family] = summary
             print(f"{family}: done ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    header = "| family | AUC | TPR@FPR≤0.05 | bal. acc | ACC | never-fire ACC | θ normal |"
-    header += " delay s | false alarms/min | not detected |"
+    header = "| family | AUC | TPR@FPR≤0.05 | bal. acc | ACC | never-fire ACC | ACC − never-fire |"
+    header += " θ normal | delay s | false alarms/min | not detected |"
     print(header)
-    print("|" + "---|" * 10)
+    print("|" + "---|" * 11)
     for family, s in results.items():
         cells = [
             f"{s[k]['mean']:.3f} ± {s[k]['ci95']:.3f}" if k in s else "-"
@@ -139,6 +142,7 @@ def main() -> int:
                 "balanced_accuracy",
                 "acc",
                 "acc_never_fire",
+                "acc_minus_never_fire",
                 "mean_theta_normal",
                 "detection_delay_s",
                 "false_alarms_per_minute",

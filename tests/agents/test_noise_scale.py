@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from agents.noise_scale import NoiseScaleEstimator, noise_reference, second_differences
+from agents.mjpf import MJPF, NOISE_SCALE_TOLERANCE, MJPFConfig
+from agents.noise_scale import (
+    NoiseScaleEstimator,
+    column_median,
+    noise_reference,
+    second_differences,
+)
+from tests.agents.learning.synthetic import standard_scenario
 
 MEDIAN_CHI2_1 = float(stats.chi2.ppf(0.5, 1))
 """Median of a squared standard normal (0.4549)."""
@@ -111,3 +118,35 @@ def test_bad_parameters_are_refused() -> None:
         NoiseScaleEstimator(np.array([1.0]), window=0)
     with pytest.raises(ValueError, match="three"):
         noise_reference(np.zeros((2, 1)))
+
+
+def test_column_median_equals_numpys_median() -> None:
+    rng = np.random.default_rng(9)
+    for n in (1, 2, 5, 6, 2400, 2401):
+        rows = rng.random((3, n))
+        np.testing.assert_array_equal(column_median(rows), np.median(rows, axis=1))
+
+
+def test_the_mjpf_widens_r_and_q_by_the_estimated_ratio() -> None:
+    """Twice the synthetic carts' sensor-noise variance: λ near 2 on the noise-dominated x, y; the
+    filter's R is λ · R₀ and Q's position diagonal grows by (λ − 1) · R₀ / 2, λ within the
+    rebuild tolerance of the estimate."""
+    sc = standard_scenario()
+    model = sc.model
+    obs = sc.normal_lap.observations
+    rng = np.random.default_rng(10)
+    # the carts' noise is 2 cm / 3 mrad / 3 W: adding as much again doubles its variance
+    noisy = obs + rng.normal(0.0, [0.02, 0.02, 0.003, 3.0], size=obs.shape)
+    filt = MJPF(model, 30, np.random.default_rng(11), MJPFConfig(noise_window=2400))
+    base = MJPF(model, 30, np.random.default_rng(11), MJPFConfig(noise_window=0))
+    for z in noisy:
+        filt.step(z)
+    assert filt._noise is not None
+    np.testing.assert_allclose(filt.noise_scale, filt._noise.scale, rtol=NOISE_SCALE_TOLERANCE)
+    np.testing.assert_allclose(np.diag(filt.obs_cov), filt.noise_scale * np.diag(base.obs_cov))
+    d = model.n_columns
+    grow = np.diagonal(filt.process_cov[:, :d, :d] - base.process_cov[:, :d, :d], axis1=1, axis2=2)
+    want = (filt.noise_scale - 1.0) * 0.5 * np.diag(base.obs_cov)
+    np.testing.assert_allclose(grow, np.broadcast_to(want, grow.shape), rtol=1e-9)
+    # x, y: the synthetic one-step errors are noise (2 cm); √(1 + 1) σ noise → λ ≈ 2
+    assert np.all((filt.noise_scale[:2] > 1.6) & (filt.noise_scale[:2] < 2.5))
