@@ -105,6 +105,7 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
                 "obs_noise_scale": aw.obs_noise_scale,
                 "obs_noise_std": list(aw.obs_noise_std),
                 "position_noise": aw.position_noise,
+                "noise_window": aw.noise_window,
                 "state_nodes": aw.state_nodes,
                 "derivative_nodes": aw.derivative_nodes,
             },
