@@ -8,6 +8,7 @@ Every output is checked where it is called (:mod:`channel.guard`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -15,8 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from channel.errors import ChannelStageError
+from channel.fading import NoFading
 from channel.gilbert_elliott import NoPostReception, PostReceptionModel
-from channel.guard import call, checked, model_name
+from channel.guard import call, checked, model_name, shaped
 from channel.link_state import LinkState, vehicle_keys
 from channel.shadowing import NoShadowing
 from channel.stages import LinkBatch, ShadowingModel, is_link_fading
@@ -31,6 +33,7 @@ FADING_STREAM = 2
 """Stream number of a stateful fading stage's draws."""
 POST_RECEPTION_STREAM = 3
 """Stream number of the post-reception stage's draws."""
+_LN10_OVER_10 = math.log(10.0) / 10.0
 
 
 class LinkStages:
@@ -94,11 +97,22 @@ class LinkStages:
             state = LinkState(post_reception.state_fields, seed, POST_RECEPTION_STREAM)
             self._post = (post_reception, state)
         self._positions_m = np.zeros((n, 2))
+        self._xy_m = (np.zeros(n), np.zeros(n))
         self._speeds_mps = np.zeros(n)
         self._travelled_m = np.zeros(n)
         """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
         self._seen_motion = False
         self._distances: list[FloatArray | None] = [None] * n
+        self._epoch = 0
+        """Counts the motion ticks where some vehicle moved (and id changes)."""
+        self._unity_fading = self._stateless is not None and isinstance(fading, NoFading)
+        """No fading (ζ = 1): a row is the shadowing alone."""
+        self._still = bool(getattr(shadowing, "frozen_when_still", False))
+        self._frozen: list[tuple[int, IndexArray | None, FloatArray, FloatArray] | None] = [
+            None
+        ] * n
+        """Per sender: (epoch, receivers, shadowing dB, linear) of its last row, reused while
+        nobody moves when the shadowing model says a still pair keeps its value."""
 
     def set_vehicle_ids(self, vehicle_ids: Sequence[str]) -> None:
         """Take the stations' current vehicle ids (a slot reused by a new vehicle gets a new key,
@@ -108,6 +122,7 @@ class LinkStages:
             raise PositionsShapeError(f"expected {self._n} vehicle ids, got {keys.shape[0]}")
         if not np.array_equal(keys, self._keys):
             self._keys = keys
+            self._epoch += 1
 
     def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
         """Take the vehicles' positions (N, 2) (m) and speeds (N,) (m/s) after a motion tick."""
@@ -120,63 +135,121 @@ class LinkStages:
             )
         if self._seen_motion:
             step = pos - self._positions_m
-            self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
+            step_m = np.sqrt(np.einsum("ij,ij->i", step, step))
+            if np.count_nonzero(step_m):
+                self._travelled_m = self._travelled_m + step_m
+                self._epoch += 1
+        else:
+            self._epoch += 1
         self._seen_motion = True
         self._positions_m = pos.copy()
+        self._xy_m = (pos[:, 0].copy(), pos[:, 1].copy())
         self._speeds_mps = speed.copy()
         self._distances = [None] * self._n
 
-    def batch(self, sender: int) -> LinkBatch:
-        """The links of ``sender`` to every station, now."""
-        dist = self._distances[sender]
+    def batch(self, sender: int, receivers: IndexArray | None = None) -> LinkBatch:
+        """The links of ``sender`` to every station, or to ``receivers`` (sorted indices), now."""
         pos = self._positions_m
-        if dist is None:
-            delta = pos - pos[sender]
-            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-            self._distances[sender] = dist
+        x, y = self._xy_m
+        if receivers is None:
+            dist = self._distances[sender]
+            if dist is None:
+                dist = np.hypot(x - x[sender], y - y[sender])
+                self._distances[sender] = dist
+            rx_keys, rx_pos = self._keys, pos
+            rx_speed, rx_travelled = self._speeds_mps, self._travelled_m
+        else:
+            dist = np.hypot(x[receivers] - x[sender], y[receivers] - y[sender])
+            rx_keys, rx_pos = self._keys[receivers], pos[receivers]
+            rx_speed, rx_travelled = self._speeds_mps[receivers], self._travelled_m[receivers]
         return LinkBatch(
             time_s=float(self._clock()),
             tx_key=int(self._keys[sender]),
-            rx_keys=self._keys,
+            rx_keys=rx_keys,
             distance_m=dist,
             tx_speed_mps=float(self._speeds_mps[sender]),
-            rx_speed_mps=self._speeds_mps,
+            rx_speed_mps=rx_speed,
             tx_position_m=pos[sender],
-            rx_position_m=pos,
+            rx_position_m=rx_pos,
             freq_hz=self._freq_hz,
             tx_travelled_m=float(self._travelled_m[sender]),
-            rx_travelled_m=self._travelled_m,
+            rx_travelled_m=rx_travelled,
         )
 
-    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each."""
-        links = self.batch(sender)
-        n = self._n
+    def next_row(
+        self, sender: int, receivers: IndexArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and dB of the next frame of ``sender``: shape (N,) each, or (n,) for
+        the stations ``receivers`` (sorted indices) only.
+
+        Every stage output is checked (:mod:`channel.guard`). With fading with memory and
+        shadowing, the good path takes two reductions for both: ``min ζ > 0`` (no NaN, no
+        negative, finite dB) and a finite sum of the dB row (no ±inf in either); anything else
+        runs the full per-stage checks, which name the stage at fault.
+
+        Evaluating a subset gives the same values on it as a whole row when the stages' draws
+        are counter-based (addressed by link and by the transmitter's frame number, not by
+        position in the row) and a link's state does not change while nobody moves: parked
+        vehicles, or any v1 fading (drawn for every station either way). A moving pair skipped
+        for some frames is updated at its next evaluation from the distance travelled since
+        (Gudmundson's ρ multiplies over steps): the same law, not the same draws. A shadowing
+        model with ``frozen_when_still`` has its row (read-only) reused while nobody moved.
+        """
+        n = self._n if receivers is None else receivers.shape[0]
+        shadow = self._shadowing
         if self._stateless is not None:
-            zeta, fade_db = self._stateless.next_row(sender)
+            zeta, fade_db = self._stateless.next_row(sender, receivers)
+            if shadow is None:
+                return zeta, fade_db
+            frozen = self._frozen[sender] if self._still else None
+            if frozen is not None and frozen[0] == self._epoch and frozen[1] is receivers:
+                _, _, shadow_db, shadow_lin = frozen
+            else:
+                shadow_db = self._shadow_db(self.batch(sender, receivers), shadow)
+                if not math.isfinite(np.add.reduce(shadow_db)):
+                    checked("shadowing", shadow[0], shadow_db, n)
+                shadow_lin = shadow_db * _LN10_OVER_10
+                np.exp(shadow_lin, out=shadow_lin)
+                shadow_db.flags.writeable = False  # the same row may be handed out again
+                shadow_lin.flags.writeable = False
+                if self._still:
+                    self._frozen[sender] = (self._epoch, receivers, shadow_db, shadow_lin)
+            if self._unity_fading:
+                return shadow_lin, shadow_db
+            total_db = fade_db + shadow_db  # the pre-drawn row stays as it is
         else:
+            links = self.batch(sender, receivers)
             fading, state = self._fading  # type: ignore[misc]
             rows = state.rows(links.tx_key, links.rx_keys)
-            zeta = checked(
-                "fading",
-                fading,
-                call("fading", fading, fading.link_power_gain, links, rows),
-                n,
-                non_negative=True,
-            )
-            with np.errstate(divide="ignore"):
-                fade_db = 10.0 * np.log10(zeta)
-        if self._shadowing is None:
-            return zeta, fade_db
-        shadowing, state = self._shadowing
+            out = call("fading", fading, fading.link_power_gain, links, rows)
+            zeta = shaped("fading", fading, out, n)
+            if n and np.minimum.reduce(zeta) > 0.0:
+                total_db = np.log10(zeta)
+            else:
+                zeta = checked("fading", fading, zeta, n, non_negative=True)
+                with np.errstate(divide="ignore"):
+                    total_db = np.log10(zeta)
+            total_db *= 10.0
+            if shadow is None:
+                if not math.isfinite(np.add.reduce(total_db)):
+                    checked("fading", fading, zeta, n)  # +inf gains; −inf dB of ζ = 0 is fine
+                return zeta, total_db
+            shadow_db = self._shadow_db(links, shadow)
+            total_db += shadow_db
+        if not math.isfinite(np.add.reduce(total_db)):
+            if self._fading is not None:
+                checked("fading", self._fading[0], zeta, n, non_negative=True)
+            checked("shadowing", shadow[0], shadow_db, n)
+        # ζ·10^(S/10) as 10^(dB/10): one exponential; ζ = 0 gives −inf dB and 0 again
+        gain = total_db * _LN10_OVER_10
+        np.exp(gain, out=gain)
+        return gain, total_db
+
+    def _shadow_db(self, links: LinkBatch, shadow: tuple[ShadowingModel, LinkState]) -> FloatArray:
+        model, state = shadow
         rows = state.rows(links.tx_key, links.rx_keys)
-        shadow_db = checked(
-            "shadowing",
-            shadowing,
-            call("shadowing", shadowing, shadowing.link_shadow_db, links, rows),
-            n,
-        )
-        return zeta * np.power(10.0, shadow_db / 10.0), fade_db + shadow_db
+        out = call("shadowing", model, model.link_shadow_db, links, rows)
+        return shaped("shadowing", model, out, links.size)
 
     @property
     def has_post_reception(self) -> bool:
