@@ -23,6 +23,7 @@ from agents.learning.words import (
     transition_matrix,
     word_dynamics,
 )
+from agents.noise_scale import noise_reference
 
 FloatArray = NDArray[np.float64]
 
@@ -211,4 +212,5 @@ def train(
         word_mean_dwell_steps=mean_dwell_steps(words.of_sample, n_w),
         innovation_var=one_step_error_var(rates, words.of_sample, control, dt_s)
         + config.innovation_floor_var,
+        noise_reference=noise_reference(bounds.normalise(raw)) + config.innovation_floor_var,
     )
