@@ -15,6 +15,7 @@ OBSERVABLE = ("x", "y", "steering", "power")
 SHARE_MODES = ("observations", "abnormality", "adaptive")
 AGGREGATES = ("weighted_mean", "minimum", "map")
 FALSE_ALARM_PREFIX = "false_alarm:"
+NEIGHBOUR_MODES = ("all", "radius", "nearest")
 
 
 _FILTER = MJPFConfig()
@@ -33,6 +34,7 @@ class CalibratedDefaults:
     derivative_nodes: int = 4
     obs_noise_scale: float = float(_FILTER.obs_noise_scale)  # type: ignore[arg-type]
     jump_probability: float = _FILTER.jump_probability
+    noise_window: int = _FILTER.noise_window
     aggregate: str = str(_FILTER.aggregate)
     """Not calibrated (the likelihood does not depend on it): with the minimum, each step's θ
     is a monotone function of the best particle's Bhattacharyya distance, so θ says whether
@@ -101,7 +103,7 @@ class AwarenessSection:
         metadata=meta(
             "apply hold | drop | zero in the observer's filter process as the run goes (its "
             "records then carry the policy's θ for every lost sample) instead of scoring them "
-            "from the records afterwards; the figures are the same (tested)"
+            "from the records afterwards; the figures are the same (tested); all-pairs bank only"
         ),
     )
     heldout_seed_offset: int = field(
@@ -144,6 +146,14 @@ class AwarenessSection:
             each=True,
         ),
     )
+    noise_window: int = field(
+        default=DEFAULT_FILTER.noise_window,
+        metadata=meta(
+            "sensor-noise adaptation: 0 = off; N = R is widened per column by the ratio of the "
+            "median squared second difference of the last N observations to the training one",
+            min=0,
+        ),
+    )
     position_noise: str = field(
         default="pooled",
         metadata=meta(
@@ -157,6 +167,28 @@ class AwarenessSection:
     derivative_nodes: int = field(
         default=DEFAULT_FILTER.derivative_nodes,
         metadata=meta("GNG-U nodes on derivatives", min=2),
+    )
+    neighbours: str = field(
+        default="all",
+        metadata=meta(
+            "which neighbours a vehicle filters: all (N × N filters) | radius (those heard "
+            "within neighbour_radius_m) | nearest (the neighbour_count nearest heard)",
+            choices=NEIGHBOUR_MODES,
+        ),
+    )
+    neighbour_radius_m: float = field(
+        default=300.0,
+        metadata=meta("radius: largest distance to a filtered neighbour (m)", gt=0.0),
+    )
+    neighbour_count: int = field(
+        default=4, metadata=meta("nearest: neighbours filtered per vehicle (k)", min=1)
+    )
+    neighbour_timeout_s: float = field(
+        default=1.0,
+        metadata=meta(
+            "radius/nearest: a neighbour not heard or not selected for longer loses its filter (s)",
+            gt=0.0,
+        ),
     )
     adaptive_loss_ratio: float = field(
         default=0.1,

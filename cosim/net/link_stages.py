@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from channel.errors import ChannelStageError
+from channel.fading import NoFading
 from channel.gilbert_elliott import NoPostReception, PostReceptionModel
 from channel.guard import call, checked, model_name, shaped
 from channel.link_state import LinkState, vehicle_keys
@@ -102,6 +103,16 @@ class LinkStages:
         """Distance each vehicle has travelled (m): the sum of its displacements per motion step."""
         self._seen_motion = False
         self._distances: list[FloatArray | None] = [None] * n
+        self._epoch = 0
+        """Counts the motion ticks where some vehicle moved (and id changes)."""
+        self._unity_fading = self._stateless is not None and isinstance(fading, NoFading)
+        """No fading (ζ = 1): a row is the shadowing alone."""
+        self._still = bool(getattr(shadowing, "frozen_when_still", False))
+        self._frozen: list[tuple[int, IndexArray | None, FloatArray, FloatArray] | None] = [
+            None
+        ] * n
+        """Per sender: (epoch, receivers, shadowing dB, linear) of its last row, reused while
+        nobody moves when the shadowing model says a still pair keeps its value."""
 
     def set_vehicle_ids(self, vehicle_ids: Sequence[str]) -> None:
         """Take the stations' current vehicle ids (a slot reused by a new vehicle gets a new key,
@@ -111,6 +122,7 @@ class LinkStages:
             raise PositionsShapeError(f"expected {self._n} vehicle ids, got {keys.shape[0]}")
         if not np.array_equal(keys, self._keys):
             self._keys = keys
+            self._epoch += 1
 
     def on_motion(self, positions_m: FloatArray, speeds_mps: FloatArray) -> None:
         """Take the vehicles' positions (N, 2) (m) and speeds (N,) (m/s) after a motion tick."""
@@ -123,53 +135,90 @@ class LinkStages:
             )
         if self._seen_motion:
             step = pos - self._positions_m
-            self._travelled_m = self._travelled_m + np.sqrt(np.einsum("ij,ij->i", step, step))
+            step_m = np.sqrt(np.einsum("ij,ij->i", step, step))
+            if np.count_nonzero(step_m):
+                self._travelled_m = self._travelled_m + step_m
+                self._epoch += 1
+        else:
+            self._epoch += 1
         self._seen_motion = True
         self._positions_m = pos.copy()
         self._xy_m = (pos[:, 0].copy(), pos[:, 1].copy())
         self._speeds_mps = speed.copy()
         self._distances = [None] * self._n
 
-    def batch(self, sender: int) -> LinkBatch:
-        """The links of ``sender`` to every station, now."""
-        dist = self._distances[sender]
+    def batch(self, sender: int, receivers: IndexArray | None = None) -> LinkBatch:
+        """The links of ``sender`` to every station, or to ``receivers`` (sorted indices), now."""
         pos = self._positions_m
-        if dist is None:
-            x, y = self._xy_m
-            dist = np.hypot(x - x[sender], y - y[sender])
-            self._distances[sender] = dist
+        x, y = self._xy_m
+        if receivers is None:
+            dist = self._distances[sender]
+            if dist is None:
+                dist = np.hypot(x - x[sender], y - y[sender])
+                self._distances[sender] = dist
+            rx_keys, rx_pos = self._keys, pos
+            rx_speed, rx_travelled = self._speeds_mps, self._travelled_m
+        else:
+            dist = np.hypot(x[receivers] - x[sender], y[receivers] - y[sender])
+            rx_keys, rx_pos = self._keys[receivers], pos[receivers]
+            rx_speed, rx_travelled = self._speeds_mps[receivers], self._travelled_m[receivers]
         return LinkBatch(
             time_s=float(self._clock()),
             tx_key=int(self._keys[sender]),
-            rx_keys=self._keys,
+            rx_keys=rx_keys,
             distance_m=dist,
             tx_speed_mps=float(self._speeds_mps[sender]),
-            rx_speed_mps=self._speeds_mps,
+            rx_speed_mps=rx_speed,
             tx_position_m=pos[sender],
-            rx_position_m=pos,
+            rx_position_m=rx_pos,
             freq_hz=self._freq_hz,
             tx_travelled_m=float(self._travelled_m[sender]),
-            rx_travelled_m=self._travelled_m,
+            rx_travelled_m=rx_travelled,
         )
 
-    def next_row(self, sender: int) -> tuple[FloatArray, FloatArray]:
-        """Gains (linear) and dB of the next frame of ``sender``, shape (N,) each.
+    def next_row(
+        self, sender: int, receivers: IndexArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Gains (linear) and dB of the next frame of ``sender``: shape (N,) each, or (n,) for
+        the stations ``receivers`` (sorted indices) only.
 
         Every stage output is checked (:mod:`channel.guard`). With fading with memory and
         shadowing, the good path takes two reductions for both: ``min ζ > 0`` (no NaN, no
         negative, finite dB) and a finite sum of the dB row (no ±inf in either); anything else
         runs the full per-stage checks, which name the stage at fault.
+
+        Evaluating a subset gives the same values on it as a whole row when the stages' draws
+        are counter-based (addressed by link and by the transmitter's frame number, not by
+        position in the row) and a link's state does not change while nobody moves: parked
+        vehicles, or any v1 fading (drawn for every station either way). A moving pair skipped
+        for some frames is updated at its next evaluation from the distance travelled since
+        (Gudmundson's ρ multiplies over steps): the same law, not the same draws. A shadowing
+        model with ``frozen_when_still`` has its row (read-only) reused while nobody moved.
         """
-        links = self.batch(sender)
-        n = self._n
+        n = self._n if receivers is None else receivers.shape[0]
         shadow = self._shadowing
         if self._stateless is not None:
-            zeta, fade_db = self._stateless.next_row(sender)
+            zeta, fade_db = self._stateless.next_row(sender, receivers)
             if shadow is None:
                 return zeta, fade_db
-            shadow_db = self._shadow_db(links, shadow)
+            frozen = self._frozen[sender] if self._still else None
+            if frozen is not None and frozen[0] == self._epoch and frozen[1] is receivers:
+                _, _, shadow_db, shadow_lin = frozen
+            else:
+                shadow_db = self._shadow_db(self.batch(sender, receivers), shadow)
+                if not math.isfinite(np.add.reduce(shadow_db)):
+                    checked("shadowing", shadow[0], shadow_db, n)
+                shadow_lin = shadow_db * _LN10_OVER_10
+                np.exp(shadow_lin, out=shadow_lin)
+                shadow_db.flags.writeable = False  # the same row may be handed out again
+                shadow_lin.flags.writeable = False
+                if self._still:
+                    self._frozen[sender] = (self._epoch, receivers, shadow_db, shadow_lin)
+            if self._unity_fading:
+                return shadow_lin, shadow_db
             total_db = fade_db + shadow_db  # the pre-drawn row stays as it is
         else:
+            links = self.batch(sender, receivers)
             fading, state = self._fading  # type: ignore[misc]
             rows = state.rows(links.tx_key, links.rx_keys)
             out = call("fading", fading, fading.link_power_gain, links, rows)
@@ -200,7 +249,7 @@ class LinkStages:
         model, state = shadow
         rows = state.rows(links.tx_key, links.rx_keys)
         out = call("shadowing", model, model.link_shadow_db, links, rows)
-        return shaped("shadowing", model, out, self._n)
+        return shaped("shadowing", model, out, links.size)
 
     @property
     def has_post_reception(self) -> bool:

@@ -16,13 +16,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
+from cosim.awareness.by_distance import detection_by_distance
 from cosim.net.cbr import cbr_columns, cbr_summary
 from cosim.outputs.aggregates import RunAggregates
 from cosim.outputs.atomic import atomic_write_text
 from cosim.outputs.awareness_plots import plot_roc, plot_theta
 from cosim.outputs.distance_stats import distance_table
 from cosim.outputs.motion_log import MOTION_FILE
-from cosim.outputs.one_report import REPORT_FILE, one_report
+from cosim.outputs.one_report import (
+    ONE_REPORT_COLUMNS,
+    REPORT_FILE,
+    delivered_latencies_s,
+    report_text,
+)
 from cosim.outputs.plots import plot_communication
 from cosim.outputs.scale_plots import plot_scale
 from cosim.outputs.tables import write_csv
@@ -88,6 +94,9 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
     if done.bank is not None:
         metrics, _ = done.bank.evaluate()
         summary["detection"] = metrics
+        summary["detection_by_distance"] = detection_by_distance(
+            metrics, sim.samples.columns(), sim.names
+        )
         aw = scenario.awareness
         summary["awareness"] = {
             "share": aw.share,
@@ -100,12 +109,20 @@ def build_summary(done: CompletedRun, aggregates: RunAggregates | None = None) -
             "evaluation_samples": aw.evaluation_samples,
             "lost_samples": aw.lost_samples,
             "lost_samples_live": aw.lost_samples_live,
+            "neighbours": {
+                "mode": aw.neighbours,
+                "radius_m": aw.neighbour_radius_m,
+                "count": aw.neighbour_count,
+                "timeout_s": aw.neighbour_timeout_s,
+                "filters": dict(done.bank.filter_counts),
+            },
             "filter": {
                 "jump_probability": aw.jump_probability,
                 "aggregate": aw.aggregate,
                 "obs_noise_scale": aw.obs_noise_scale,
                 "obs_noise_std": list(aw.obs_noise_std),
                 "position_noise": aw.position_noise,
+                "noise_window": aw.noise_window,
                 "state_nodes": aw.state_nodes,
                 "derivative_nodes": aw.derivative_nodes,
             },
@@ -162,26 +179,25 @@ def write_world_outputs(done: CompletedRun, out_dir: Path, *, frames_kept: bool 
     if not frames_kept:
         return
     frames = sim.log.frames()
-    receptions = sim.log.receptions()
     history = done.population
     present = (
         history.count_at(frames["created_s"])
         if history is not None
         else np.full(frames["created_s"].size, len(sim.names), dtype=np.int64)
     )
-    arrived = np.where(
-        np.isnan(receptions["rx_time_s"]), receptions["created_s"], receptions["rx_time_s"]
-    )
-    receiver_present = (
-        history.present(arrived, receptions["receiver"]) if history is not None else None
-    )
-    text = one_report(
+    latencies: list[np.ndarray] = [np.empty(0)]
+    for block in sim.log.iter_receptions(ONE_REPORT_COLUMNS):
+        receiver_present = None
+        if history is not None:
+            arrived = np.where(np.isnan(block["rx_time_s"]), block["created_s"], block["rx_time_s"])
+            receiver_present = history.present(arrived, block["receiver"])
+        latencies.append(delivered_latencies_s(block, receiver_present))
+    text = report_text(
         sim.scenario.name,
         sim.scenario.scenario.duration_s,
         frames,
-        receptions,
         present,
-        receiver_present,
+        np.concatenate(latencies),
     )
     atomic_write_text(out_dir / REPORT_FILE, text)
 
