@@ -220,6 +220,15 @@ def resolve_awareness(
             resolve_detector(section.detector)
         except DetectorSpecError as exc:
             problems.append(Problem("awareness.detector", str(exc)))
+    if section.lost_samples_live and section.neighbours != "all":
+        problems.append(
+            Problem(
+                "awareness.lost_samples_live",
+                "applies to the all-pairs bank only: expected false with "
+                f"awareness.neighbours = {section.neighbours!r} (score the policies from the "
+                "records instead: summary.json or cosim score)",
+            )
+        )
     n_cols = len(section.observe)
     scale = section.obs_noise_scale
     if isinstance(scale, tuple) and len(scale) != n_cols:

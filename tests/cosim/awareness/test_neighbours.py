@@ -168,3 +168,14 @@ def test_bad_neighbour_keys_are_all_reported_with_their_dotted_names() -> None:
     text = str(caught.value)
     for key in ("neighbours", "neighbour_count", "neighbour_radius_m", "neighbour_timeout_s"):
         assert f"awareness.{key}:" in text
+
+
+def test_live_lost_sample_policies_with_a_neighbour_bank_are_refused() -> None:
+    from pathlib import Path
+
+    from cosim.config.scenario import load_scenario
+    from cosim.errors import ScenarioError
+
+    path = Path(__file__).resolve().parents[3] / "scenarios" / "highway_platoon.toml"
+    with pytest.raises(ScenarioError, match=r"awareness\.lost_samples_live: applies to the all"):
+        load_scenario(path, ["awareness.lost_samples_live=true"])
