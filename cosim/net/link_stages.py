@@ -252,6 +252,12 @@ class LinkStages:
         return shaped("shadowing", model, out, links.size)
 
     @property
+    def whole_rows_cheaper(self) -> bool:
+        """True with fading with memory: its state rows are views and a sender's links share
+        one lag only when the whole row is asked for."""
+        return self._stateless is None
+
+    @property
     def has_post_reception(self) -> bool:
         """Whether a post-reception stage (e.g. Gilbert–Elliott) is on."""
         return self._post is not None

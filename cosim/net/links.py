@@ -425,6 +425,9 @@ class FadingDraws:
         self._db: list[FloatArray] = [np.empty((0, n_stations))] * n_stations
         self._next = [self._rows] * n_stations
 
+    whole_rows_cheaper = False
+    """Pre-drawn rows: a subset is a view of the same block."""
+
     def next_row(
         self, sender: int, receivers: IndexArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
@@ -459,6 +462,12 @@ class FadingDraws:
 
 class FadingRows(Protocol):
     """Where the medium takes per-frame gains from: :class:`FadingDraws` or :class:`LinkStages`."""
+
+    @property
+    def whole_rows_cheaper(self) -> bool:
+        """Whether a whole row costs less than a subset of nearly every station (stages with
+        per-link state read their rows as views and step a sender's links with one lag)."""
+        ...
 
     def next_row(
         self, sender: int, receivers: IndexArray | None = None

@@ -369,8 +369,12 @@ class Medium:
         power = frame.tx_power_dbm
         links = self._links.links(s, float(self.tx_power_dbm[s]) if power is None else power)
         cand = links.receivers
-        if self._out_of_range_wanted:
-            # The out-of-range rows need every station's gain: the whole row, as before.
+        if self._out_of_range_wanted or (
+            self._fading.whole_rows_cheaper and cand.shape[0] + 1 == self.n_stations
+        ):
+            # The out-of-range rows need every station's gain; and fading with memory computes a
+            # whole row faster than one of every station but the sender. The whole row, indexed
+            # (equal on the candidates: tests/cosim/net/test_candidate_rows.py).
             zeta, fade_db = self._fading.next_row(s)
             rx_dbm = links.mean_rx_dbm + fade_db[cand]
             rx_mw = links.mean_rx_mw * zeta[cand]
