@@ -7,6 +7,7 @@ observations (..., m). Units are whatever the caller's state uses; nothing here 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,6 +16,44 @@ FloatArray = NDArray[np.float64]
 
 LOG_2PI = float(np.log(2.0 * np.pi))
 """ln 2π, of every Gaussian log-density."""
+
+# numpy.linalg's solve / cholesky / slogdet are thin wrappers around these gufuncs (type checks,
+# an errstate that turns a singular or indefinite input into LinAlgError): at d = 4 the wrapper
+# costs 3-4x the LAPACK call, and the MJPF calls them at every step. Calling the gufunc gives
+# the same LAPACK routine on the same buffers, hence the same floats; a failure (NaN out) is
+# re-run through the public function, which raises the error it always raised.
+_gufuncs: Any = getattr(np.linalg, "_umath_linalg", None)
+
+
+def solve_stacked(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.linalg.solve(a, b)`` for float64 stacks (..., m, m) and (..., m, k)."""
+    if _gufuncs is None:
+        return np.asarray(np.linalg.solve(a, b), dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        out: FloatArray = _gufuncs.solve(a, b, signature="dd->d")
+    if np.isnan(out).any():
+        return np.asarray(np.linalg.solve(a, b), dtype=np.float64)
+    return out
+
+
+def cholesky_stacked(a: FloatArray) -> FloatArray:
+    """``np.linalg.cholesky(a)`` (lower factor) for a float64 stack (..., m, m)."""
+    if _gufuncs is None:
+        return np.asarray(np.linalg.cholesky(a), dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        out: FloatArray = _gufuncs.cholesky_lo(a, signature="d->d")
+    if np.isnan(out).any():
+        return np.asarray(np.linalg.cholesky(a), dtype=np.float64)
+    return out
+
+
+def slogdet_stacked(a: FloatArray) -> FloatArray:
+    """``np.linalg.slogdet(a)[1]`` (ln |det|) for a float64 stack (..., m, m)."""
+    if _gufuncs is None:
+        return np.asarray(np.linalg.slogdet(a)[1], dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        out: FloatArray = _gufuncs.slogdet(a, signature="d->dd")[1]
+    return out
 
 
 @dataclass(frozen=True)
@@ -206,16 +245,15 @@ def joseph_position_update(prior_pp: FloatArray, obs_cov: FloatArray) -> Positio
     d = prior_pp.shape[-1]
     innov_cov = prior_pp + obs_cov
     eye = np.eye(d)
-    precision = np.asarray(
-        np.linalg.solve(innov_cov, np.broadcast_to(eye, innov_cov.shape)), dtype=np.float64
-    )
+    precision = solve_stacked(innov_cov, np.broadcast_to(eye, innov_cov.shape))
     gain = prior_pp @ precision
     i_k = eye - gain
-    posterior = i_k @ prior_pp @ np.swapaxes(i_k, -1, -2) + gain @ obs_cov @ np.swapaxes(
-        gain, -1, -2
-    )
-    chol = np.linalg.cholesky(np.stack([innov_cov, prior_pp]))
-    logdets = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
+    posterior = i_k @ prior_pp @ i_k.swapaxes(-1, -2) + gain @ obs_cov @ gain.swapaxes(-1, -2)
+    pair = np.empty((2, *innov_cov.shape))
+    pair[0] = innov_cov
+    pair[1] = prior_pp
+    chol = cholesky_stacked(pair)
+    logdets = 2.0 * np.log(chol.diagonal(0, -2, -1)).sum(axis=-1)
     return PositionUpdate(
         gain=gain,
         posterior_pp=posterior,

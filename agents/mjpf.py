@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.abnormality import Aggregate, aggregate, hellinger_from_bhattacharyya, symmetric_kl
-from agents.kalman import LOG_2PI, joseph_position_update
+from agents.kalman import LOG_2PI, joseph_position_update, slogdet_stacked, solve_stacked
 from agents.learning.model import DBNModel
 from agents.noise_scale import NoiseScaleEstimator
 
@@ -233,6 +233,15 @@ class MJPF:
         self._r_base = r_diag.copy()
         self._extra_base = np.asarray(extra, dtype=np.float64).copy()
         self._q_pp_base = self._q_pp.copy()
+        self._q_pp0 = self._q_pp[0].copy()
+        """The pooled position block of Q (every word's, with pooling) as applied now."""
+        self._diagonal = np.arange(d)
+        self._bounds_low = np.asarray(model.bounds_low, dtype=np.float64)
+        self._bounds_span = np.asarray(model.bounds_span, dtype=np.float64)
+        self._state_means = np.asarray(model.state_means, dtype=np.float64)
+        self._state_covs = np.asarray(model.state_covs, dtype=np.float64)
+        self._eye_stack = np.broadcast_to(np.eye(d), self._state_covs.shape)
+        self._noise_updates = 0
         self.noise_scale = np.ones(d)
         """λ per column: R = λ · R₀ (1 without adaptation)."""
         self._noise = (
@@ -269,10 +278,9 @@ class MJPF:
     # ------------------------------------------------------------------ helpers
     def _set_letter_support(self) -> None:
         """Observation support of each state letter, N(z; μ_s, Σ_s + R), for the current R."""
-        d = self.d
-        s_cov = np.asarray(self.model.state_covs) + self.obs_cov
-        self._letter_prec = np.linalg.solve(s_cov, np.broadcast_to(np.eye(d), s_cov.shape))
-        self._letter_logdet = np.linalg.slogdet(s_cov)[1]
+        s_cov = self._state_covs + self.obs_cov
+        self._letter_prec = solve_stacked(s_cov, self._eye_stack)
+        self._letter_logdet = slogdet_stacked(s_cov)
 
     def _adapt_noise(self, zn: FloatArray) -> None:
         """Feed the noise estimator with step k's observation; rescale R and Q's extra if λ moved.
@@ -280,37 +288,46 @@ class MJPF:
         Runs after the step's update, so step k is filtered with the λ of steps < k. The λ
         applied (``noise_scale``) follows the estimate to within :data:`NOISE_SCALE_TOLERANCE`.
         """
-        if self._noise is None:
+        noise = self._noise
+        if noise is None:
             return
-        scale = self._noise.push(self.step_index, zn)
-        if np.all(np.abs(scale - self.noise_scale) <= NOISE_SCALE_TOLERANCE * self.noise_scale):
+        scale = noise.push(self.step_index, zn)
+        if noise.updates == self._noise_updates:
+            return  # λ not recomputed: it was compared (and applied if it moved) already
+        self._noise_updates = noise.updates
+        if (np.abs(scale - self.noise_scale) <= NOISE_SCALE_TOLERANCE * self.noise_scale).all():
             return
         self.noise_scale = scale.copy()
-        d = self.d
         r_diag = self._r_base * scale
         self.obs_cov = np.diag(r_diag)
-        self._obs_logdet = float(np.sum(np.log(r_diag)))
-        self._q_pp = self._q_pp_base.copy()
-        self._q_pp[:, np.arange(d), np.arange(d)] += self._extra_base * (scale - 1.0)
+        self._obs_logdet = float(np.log(r_diag).sum())
+        extra = self._extra_base * (scale - 1.0)
+        diag = self._diagonal
+        if self._pooled:  # every word has the same position block: only word 0's is used
+            self._q_pp0 = self._q_pp_base[0].copy()
+            self._q_pp0[diag, diag] += extra
+        else:
+            self._q_pp = self._q_pp_base.copy()
+            self._q_pp[:, diag, diag] += extra
         self._set_letter_support()
 
     def _word_log_support(self, zn: FloatArray) -> FloatArray:
         """ln p(W | Z) up to a constant: word prior × N(z; state letter of W, Σ_s + R)."""
-        diff = zn - np.asarray(self.model.state_means)
+        diff = zn - self._state_means
         maha = np.einsum("si,sij,sj->s", diff, self._letter_prec, diff)
         letter_ll = -0.5 * (maha + self._letter_logdet)
-        return letter_ll[self._word_letter] + self._log_word_prior
+        return letter_ll.take(self._word_letter) + self._log_word_prior
 
     @staticmethod
     def _normalise_log(log_p: FloatArray) -> FloatArray:
-        p = np.exp(log_p - np.max(log_p))
-        return p / np.sum(p)
+        p = np.exp(log_p - log_p.max())
+        return p / p.sum()
 
     def _state_raw(self, state_n: FloatArray) -> FloatArray:
         d = self.d
         out = np.empty(2 * d)
-        out[:d] = state_n[:d] * self.model.bounds_span + self.model.bounds_low
-        out[d:] = state_n[d:] * self.model.bounds_span
+        out[:d] = state_n[:d] * self._bounds_span + self._bounds_low
+        out[d:] = state_n[d:] * self._bounds_span
         return out
 
     def _initialise(self, zn: FloatArray) -> StepResult:
@@ -350,6 +367,11 @@ class MJPF:
         Without an observation the filter only predicts: covariances grow by Q, weights are
         unchanged, θ is NaN. The first observation initialises the particles.
         """
+        # Written for the per-step cost at a few hundred particles, where each numpy call's
+        # overhead is comparable to its arithmetic: methods instead of module functions, take
+        # instead of fancy indexing, quantities reused instead of recomputed. Every float is
+        # computed by the same operation on the same operands as the straightforward form
+        # (tests/agents/test_mjpf_reference.py checks bit equality against it).
         self.step_index += 1
         d = self.d
         zn: FloatArray | None = None
@@ -357,8 +379,8 @@ class MJPF:
             z = np.asarray(observation, dtype=np.float64)
             if z.shape != (d,):
                 raise MJPFError(f"expected an observation of shape ({d},), got {z.shape}")
-            if np.all(np.isfinite(z)):
-                zn = (z - self.model.bounds_low) / self.model.bounds_span
+            if np.isfinite(z).all():
+                zn = (z - self._bounds_low) / self._bounds_span
         if not self.initialised:
             if zn is None:
                 nan_state = np.full(2 * d, np.nan)
@@ -371,34 +393,41 @@ class MJPF:
             return first
 
         prior_w = self.weights
+        n = self.n_particles
+        nw = self._n_words
         # discrete prediction: sample the next word of every particle from its transition row
         # (one uniform u per particle: u < ε jumps to a word drawn from the training frequencies
-        # with u / ε, otherwise (u - ε) / (1 - ε) picks from the particle's transition row)
+        # with u / ε, otherwise (u - ε) / (1 - ε) picks from the particle's transition row;
+        # with ε = 0 that is u itself, exactly)
         eps = self.config.jump_probability
-        u = self.rng.random(self.n_particles)
-        jump = u < eps
-        u_row = np.where(jump, 0.0, (u - eps) / (1.0 - eps))
-        pos = np.searchsorted(self._trans_keys, self.words + u_row, side="right")
-        new_words = self._trans_cols[np.minimum(pos, self._trans_cols.size - 1)]
-        if np.any(jump):
-            picked = np.searchsorted(self._prior_cdf, u[jump] / eps, side="right")
-            new_words[jump] = np.minimum(picked, self._n_words - 1)
+        u = self.rng.random(n)
+        if eps > 0.0:
+            jump = u < eps
+            u_row = np.where(jump, 0.0, (u - eps) / (1.0 - eps))
+        else:
+            u_row = u
+        pos = self._trans_keys.searchsorted(self.words + u_row, side="right")
+        new_words = self._trans_cols.take(np.minimum(pos, self._trans_cols.size - 1))
+        if eps > 0.0 and jump.any():
+            picked = self._prior_cdf.searchsorted(u[jump] / eps, side="right")
+            new_words[jump] = np.minimum(picked, nw - 1)
         # Continuous prediction. With A = [[I, 0], [0, 0]] the prior is
         # P⁻ = Q(w) + blockdiag(P_pp, 0): only the position block P_pp of the previous posterior
         # is carried, so the table stores (u, d, d). Position recursions are computed once per
         # distinct parent (pooled Q_pp) or per distinct (parent, word) pair (per-word Q_pp).
-        nw = self._n_words
-        if self._pooled and self.cov_table.shape[0] == 1:
-            pos_uniq = np.zeros(1, dtype=np.int64)
+        # Pooled, every particle descends from the one table entry: the table stays (1, d, d).
+        single = self._pooled and self.cov_table.shape[0] == 1
+        if single:
             pos_inv = self.cov_id
+            prior_pp = self.cov_table + self._q_pp0
         else:
             pos_key = self.cov_id if self._pooled else self.cov_id * nw + new_words
             pos_uniq, pos_inv = np.unique(pos_key, return_inverse=True)
-        if self._pooled:
-            prior_pp = self.cov_table[pos_uniq] + self._q_pp[0]
-        else:
-            prior_pp = self.cov_table[pos_uniq // nw] + self._q_pp[pos_uniq % nw]
-        control = self._control[new_words]
+            if self._pooled:
+                prior_pp = self.cov_table[pos_uniq] + self._q_pp0
+            else:
+                prior_pp = self.cov_table[pos_uniq // nw] + self._q_pp[pos_uniq % nw]
+        control = self._control.take(new_words, axis=0)
         prior_mean = np.empty_like(self.means)
         prior_mean[:, :d] = self.means[:, :d] + control * self.dt_s
         prior_mean[:, d:] = control
@@ -411,57 +440,64 @@ class MJPF:
             counts = np.bincount(new_words, weights=prior_w, minlength=nw)
             return StepResult(
                 self.step_index, self.step_index * self.dt_s, False, predicted, predicted,
-                int(np.argmax(counts)), float("nan"), float("nan"),
-                float(1.0 / np.sum(prior_w**2)), False,
+                int(counts.argmax()), float("nan"), float("nan"),
+                float(1.0 / (prior_w**2).sum()), False,
             )  # fmt: skip
 
         pu = joseph_position_update(prior_pp, self.obs_cov)
         # With s = S⁻¹ y: K_p y = P⁻_pp s and K_v y = P⁻_vp s = Q_vp(w) s.
         innovation = zn - prior_mean[:, :d]
-        if pos_uniq.size == 1:
+        if single or prior_pp.shape[0] == 1:
             whitened = innovation @ pu.innovation_precision[0]
             pos_step = whitened @ prior_pp[0]
+            innovation_logdet = pu.innovation_logdet[0]  # the same for every particle
         else:
             whitened = np.einsum("nij,nj->ni", pu.innovation_precision[pos_inv], innovation)
             pos_step = np.einsum("nij,nj->ni", prior_pp[pos_inv], whitened)
+            innovation_logdet = pu.innovation_logdet[pos_inv]
         maha = np.einsum("ni,ni->n", innovation, whitened)
-        loglik = -0.5 * (maha + pu.innovation_logdet[pos_inv] + d * LOG_2PI)
+        loglik = -0.5 * (maha + innovation_logdet + d * LOG_2PI)
         post_mean = np.empty_like(prior_mean)
         post_mean[:, :d] = prior_mean[:, :d] + pos_step
-        post_mean[:, d:] = prior_mean[:, d:] + np.einsum(
-            "nij,nj->ni", self._q_vp[new_words], whitened
+        post_mean[:, d:] = control + np.einsum(
+            "nij,nj->ni", self._q_vp.take(new_words, axis=0), whitened
         )
 
         # θ: Bhattacharyya between N(H μ⁻, H P⁻ Hᵀ) and N(z, R); Σ = S / 2
         log_term = 0.5 * (pu.innovation_logdet - d * np.log(2.0)) - 0.25 * (
             pu.prior_logdet + self._obs_logdet
         )
-        theta_i = hellinger_from_bhattacharyya(np.maximum(0.25 * maha + log_term[pos_inv], 0.0))
+        log_term_n = log_term[0] if single or log_term.shape[0] == 1 else log_term[pos_inv]
+        theta_i = hellinger_from_bhattacharyya(np.maximum(0.25 * maha + log_term_n, 0.0))
         theta_w = self.log_weights + loglik
-        top = float(np.max(theta_w))
-        log_pred = top + float(np.log(np.sum(np.exp(theta_w - top))))
+        top = theta_w.max()
+        shifted = theta_w - top
+        total = np.exp(shifted).sum()
+        log_pred = float(top) + float(np.log(total))
         theta = aggregate(theta_i, prior_w, self.config.aggregate, posterior_weights=theta_w)
 
-        predicted_words = np.bincount(new_words, weights=prior_w, minlength=nw).astype(np.float64)
+        predicted_words = np.asarray(
+            np.bincount(new_words, weights=prior_w, minlength=nw), dtype=np.float64
+        )
         support = self._normalise_log(self._word_log_support(zn))
         discrete = symmetric_kl(predicted_words, support, self.config.kl_smoothing)
 
-        log_w = self.log_weights + loglik
-        log_w -= np.max(log_w)
-        log_w -= np.log(np.sum(np.exp(log_w)))
+        # the posterior weights: log w + ln p(z | particle), shifted by its maximum, normalised
+        log_w = shifted
+        log_w -= np.log(total)
         w = np.exp(log_w)
-        ess = float(1.0 / np.sum(w**2))
+        ess = float(1.0 / (w * w).sum())
         updated = self._state_raw(w @ post_mean)
-        word_mass = np.bincount(new_words, weights=w, minlength=self._n_words)
-        word = int(np.argmax(word_mass))
+        word = int(np.bincount(new_words, weights=w, minlength=nw).argmax())
 
         cov_id = pos_inv.astype(np.int64)
-        resampled = ess < self.config.resample_threshold * self.n_particles
+        resampled = ess < self.config.resample_threshold * n
         if resampled:
             idx = systematic_resample(w, self.rng)
-            new_words, post_mean, cov_id = new_words[idx], post_mean[idx], cov_id[idx]
-            w = np.full(self.n_particles, 1.0 / self.n_particles)
-            log_w = np.full(self.n_particles, -np.log(self.n_particles))
+            new_words, cov_id = new_words.take(idx), cov_id.take(idx)
+            post_mean = post_mean.take(idx, axis=0)
+            w = np.full(n, 1.0 / n)
+            log_w = np.full(n, -np.log(n))
         self.words, self.means, self.cov_table, self.cov_id = (
             new_words, post_mean, pu.posterior_pp, cov_id
         )  # fmt: skip
@@ -480,7 +516,7 @@ class MJPF:
     def process_cov(self) -> FloatArray:
         """The per-word Q (W, 2d, 2d) the filter uses now (pooling, extra and λ included)."""
         out = self._process_cov.copy()
-        out[:, : self.d, : self.d] = self._q_pp
+        out[:, : self.d, : self.d] = self._q_pp0 if self._pooled else self._q_pp
         return out
 
     def step_at(self, step: int, observation: FloatArray | None) -> list[StepResult]:

@@ -33,6 +33,9 @@ the training statistic keeps exactly that calibrated multiple.
 
 from __future__ import annotations
 
+import bisect
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -74,6 +77,15 @@ def column_median(rows: FloatArray) -> FloatArray:
 class NoiseScaleEstimator:
     """Windowed ratio-of-medians estimate of the sensor-noise variance ratio λ (see module).
 
+    The window's median is kept incrementally: one sorted list per column, where each new
+    squared second difference is inserted and the one leaving the window removed by bisection
+    (O(log N) search, one short memmove), instead of a partition of the whole window after every
+    sample. The median of a sorted list is the same float as the partition's (the middle
+    element, or ``0.5 · (a + b)`` of the two middle ones), so λ is exactly that of
+    :func:`column_median` over the window (tested against it on random data). A non-finite
+    value (which would break the ordering of the lists) switches the estimator to the
+    partition for the rest of its life.
+
     Parameters
     ----------
     reference : (d,) float array
@@ -94,10 +106,14 @@ class NoiseScaleEstimator:
         self.window = int(window)
         self.min_samples = min(int(min_samples), self.window)
         self._buffer = np.zeros((ref.size, self.window))  # (d, N): each column contiguous
+        self._sorted: list[list[float]] | None = [[] for _ in range(ref.size)]
+        """Each column's window values in ascending order (None once a non-finite one came)."""
         self._count = 0
         self._last: list[tuple[int, FloatArray]] = []
         self.scale: FloatArray = np.ones(ref.size)
         """Current λ per column, ≥ 1."""
+        self.updates = 0
+        """How many times :attr:`scale` was recomputed (a caller can skip work when unchanged)."""
 
     def push(self, step: int, z: FloatArray) -> FloatArray:
         """Add the observation of ``step`` (normalised, (d,)); returns the updated λ.
@@ -110,10 +126,36 @@ class NoiseScaleEstimator:
         self._last.append((step, zv))
         if len(self._last) == 3 and self._last[0][0] == step - 2 and self._last[1][0] == step - 1:
             diff = zv - 2.0 * self._last[1][1] + self._last[0][1]
-            self._buffer[:, self._count % self.window] = diff * diff
+            squared = diff * diff
+            slot = self._count % self.window
+            if self._sorted is not None:
+                self._insert(self._sorted, squared, slot)
+            self._buffer[:, slot] = squared
             self._count += 1
             n = min(self._count, self.window)
             if n >= self.min_samples:
-                ratio = column_median(self._buffer[:, :n]) / self.reference
+                ratio = self._median(n) / self.reference
                 self.scale = np.maximum(ratio, 1.0)
+                self.updates += 1
         return self.scale
+
+    def _insert(self, columns: list[list[float]], squared: FloatArray, slot: int) -> None:
+        """Insert ``squared`` into the sorted ``columns``; drop the value ``slot`` held."""
+        new = squared.tolist()
+        if not all(math.isfinite(v) for v in new):
+            self._sorted = None
+            return
+        if self._count >= self.window:
+            for column, old in zip(columns, self._buffer[:, slot].tolist(), strict=True):
+                del column[bisect.bisect_left(column, old)]
+        for column, value in zip(columns, new, strict=True):
+            bisect.insort(column, value)
+
+    def _median(self, n: int) -> FloatArray:
+        """Median of each column's window of ``n`` values, (d,) (as :func:`column_median`)."""
+        if self._sorted is None:
+            return column_median(self._buffer[:, :n])
+        half = n // 2
+        if n % 2:
+            return np.array([column[half] for column in self._sorted])
+        return np.array([0.5 * (column[half - 1] + column[half]) for column in self._sorted])
