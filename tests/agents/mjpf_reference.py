@@ -247,4 +247,3 @@ class ReferenceMJPF(MJPF):
             self.step_index, self.step_index * self.dt_s, True, predicted, updated, word,
             theta, discrete, ess, bool(resampled), log_pred,
         )  # fmt: skip
-

@@ -1,4 +1,4 @@
-"""The optimised MJPF step gives the reference step's floats bit for bit (tests/agents/mjpf_reference).
+"""The optimised MJPF step gives the reference step's floats bit for bit (see mjpf_reference).
 
 Both filters start from the same rng state and see the same observations (gaps, a NaN row, the
 emergency stop that moves the noise scale λ); every output and the whole particle state must be
