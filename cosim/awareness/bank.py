@@ -34,7 +34,9 @@ neighbours it hears (:mod:`cosim.awareness.neighbours`): created on the frame th
 qualifies, retired after ``neighbour_timeout_s``, stepped in the delivery callback itself (no
 process per pair). A filter's first generation uses the stream above, so a pair whose filter was
 created at its first frame and never retired gives bit for bit the all-pairs result; a
-re-created filter (generation g ≥ 1) gets the stream ``(FILTER, j, i, g)``.
+re-created filter (generation g ≥ 1) gets the stream ``(FILTER, j, i, g)``. Their steps feed only
+the view log, so they run late, batched across the observers of one vehicle, with the results
+and the row order of running them at once (:mod:`cosim.awareness.deferred`).
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from numpy.typing import NDArray
 from agents.evaluation import RocCurve
 from agents.mjpf import MJPF as MJPFFilter
 from agents.mjpf import StepResult
+from cosim.awareness.deferred import DeferredSteps
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.gaps import GapFill, flush_all, gap_fills
 from cosim.awareness.models import ModelSet
@@ -185,6 +188,12 @@ class AwarenessBank:
             self.inboxes = [[simpy.Store(self.env) for _ in range(self.n)] for _ in range(self.n)]
             self._count(self.n * self.n)
         self.views = ViewLog()
+        self.deferred = (
+            DeferredSteps(self.views, self.awareness.lost_samples == ZERO_OBSERVATION)
+            if self.limited
+            else None
+        )
+        """Remote MJPF steps of the neighbour-limited bank, run in exact batches."""
         live = self.awareness.lost_samples_live and self.awareness.lost_samples != ZERO_OBSERVATION
         live = live and not self.limited  # the neighbour-limited bank scores from records only
         self.gaps: dict[tuple[int, int], GapFill] = (
@@ -268,11 +277,16 @@ class AwarenessBank:
         filt = self.remote[i].get(j)
         if filt is None:
             return
-        if sample.index <= filt.step_index:
+        deferred = self.deferred if isinstance(filt, MJPFFilter) else None
+        last = filt.step_index if deferred is None else deferred.step_index(filt)
+        if sample.index <= last:
             self.late_frames += 1
             return
-        zero_fill = self.awareness.lost_samples == ZERO_OBSERVATION
         observation = sample.observation[self.columns]
+        if deferred is not None:
+            deferred.add(filt, i, j, now_s, sample.index, observation)
+            return
+        zero_fill = self.awareness.lost_samples == ZERO_OBSERVATION
         for result in step_through_gap(filt, sample.index, observation, zero_fill):
             self.views.add(i, j, now_s, result, ViewSource.REMOTE_FILTER)
 

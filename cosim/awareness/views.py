@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,7 +90,43 @@ class ViewLog:
     """Rows (observer, observed, step, time, θ, discrete, word, source), appended as they happen."""
 
     def __init__(self) -> None:
-        self.rows: list[tuple[int, int, int, float, float, float, int, int]] = []
+        self._rows: list[Any] = []
+        self.before_read: Callable[[], None] | None = None
+        """Called before the rows are read: a bank that runs filter steps late (in batches,
+        :mod:`cosim.awareness.deferred`) fills the rows it reserved for them."""
+
+    @property
+    def rows(self) -> list[tuple[int, int, int, float, float, float, int, int]]:
+        """Every row so far, in the order the steps happened."""
+        if self.before_read is not None:
+            self.before_read()
+        return self._rows
+
+    def reserve(self) -> int:
+        """Append a place for a row that :meth:`put` fills later; returns its position."""
+        self._rows.append(None)
+        return len(self._rows) - 1
+
+    def put(
+        self,
+        slot: int,
+        observer: int,
+        observed: int,
+        time_s: float,
+        result: StepResult | DetectorResult,
+        source: int,
+    ) -> None:
+        """Fill the row reserved at ``slot`` (as :meth:`add` would have appended it)."""
+        self._rows[slot] = (
+            observer,
+            observed,
+            result.step,
+            time_s,
+            result.theta,
+            result.discrete_abnormality,
+            result.word,
+            source,
+        )
 
     def add(
         self,
@@ -100,7 +137,7 @@ class ViewLog:
         source: int,
     ) -> None:
         """Record one filter step's outcome."""
-        self.rows.append(
+        self._rows.append(
             (
                 observer,
                 observed,
@@ -115,7 +152,7 @@ class ViewLog:
 
     def adopt(self, observer: int, shared: SharedAbnormality, time_s: float) -> None:
         """Record a θ received in an abnormality frame."""
-        self.rows.append(
+        self._rows.append(
             (
                 observer,
                 shared.vehicle,
@@ -130,7 +167,7 @@ class ViewLog:
 
     def fill(self, observer: int, observed: int, step: int, time_s: float, theta: float) -> None:
         """Record the θ a live lost-sample policy reports for sample ``step``."""
-        self.rows.append(
+        self._rows.append(
             (observer, observed, step, time_s, theta, math.nan, -1, ViewSource.GAP_FILLED)
         )
 
@@ -156,7 +193,8 @@ class ViewLog:
             np.int64,
             np.int8,
         )
-        if not self.rows:
+        rows = self.rows
+        if not rows:
             return {n: np.empty(0, dtype=k) for n, k in zip(names, kinds, strict=True)}
-        table = list(zip(*self.rows, strict=True))
+        table = list(zip(*rows, strict=True))
         return {n: np.asarray(c, dtype=k) for n, c, k in zip(names, table, kinds, strict=True)}

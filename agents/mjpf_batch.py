@@ -1,0 +1,184 @@
+"""Step many MJPFs of one model at once, with the floats of stepping them one by one.
+
+A neighbour-limited awareness bank runs several filters of the same vehicle (one per observer
+that hears it); each steps on its own observation with its own random stream. At a few hundred
+particles the per-step cost of one filter is mostly numpy call overhead, so stepping B of them
+through one set of (B, n, ...) array operations costs little more than stepping one.
+
+Exactness: every value is computed by the same floating-point operation on the same operands
+as in :meth:`agents.mjpf.MJPF.step`. Element-wise operations, ``searchsorted``/``take``,
+maxima and LAPACK calls per matrix give the same result whatever the batch shape; reductions
+over the particle axis are taken along the last, contiguous axis of a C-ordered (B, n) array,
+which numpy sums row by row with the pairwise summation of a 1-D array of length n. Operations
+whose kernel may depend on the operand shapes (BLAS ``@``, ``einsum``) are called per filter
+with the scalar step's shapes. Each filter draws from its own ``rng`` in the scalar step's order
+(the word draws, then a resampling draw if it resamples). ``tests/agents/test_mjpf_batch.py``
+checks bit equality with the one-by-one loop.
+
+The batch path covers the common case (initialised, pooled position noise, ε = 0, a finite
+observation); any other step is delegated to :meth:`agents.mjpf.MJPF.step`. This module reads
+the filter's internals on purpose: it is the filter's step, written for a batch axis.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agents.abnormality import aggregate, hellinger_from_bhattacharyya, symmetric_kl
+from agents.kalman import LOG_2PI, joseph_position_update
+from agents.mjpf import MJPF, MJPFConfig, StepResult, systematic_resample
+
+FloatArray = NDArray[np.float64]
+
+
+def _batchable(filt: MJPF, observation: FloatArray | None) -> FloatArray | None:
+    """The normalised observation if ``filt``'s next step can take the batch path, else None."""
+    if observation is None or not filt.initialised or not filt._pooled:
+        return None
+    if filt.config.jump_probability != 0.0 or filt.cov_table.shape[0] != 1:
+        return None
+    z = np.asarray(observation, dtype=np.float64)
+    if z.shape != (filt.d,) or not np.isfinite(z).all():
+        return None
+    zn: FloatArray = (z - filt._bounds_low) / filt._bounds_span
+    return zn
+
+
+def step_many(
+    filters: Sequence[MJPF], observations: Sequence[FloatArray | None]
+) -> list[StepResult]:
+    """``[f.step(z) for f, z in zip(filters, observations)]``, batched where possible.
+
+    Parameters
+    ----------
+    filters : sequence of MJPF
+        Distinct filters (each steps once).
+    observations : sequence of (d,) float arrays or None
+        Raw observation of each filter's next step.
+
+    Returns
+    -------
+    list of StepResult
+        In the order of ``filters``.
+    """
+    if len(filters) != len(observations):
+        raise ValueError(f"expected one observation per filter, got {len(observations)}")
+    if len({id(f) for f in filters}) != len(filters):
+        raise ValueError("expected distinct filters (a filter steps once per call)")
+    results: list[StepResult | None] = [None] * len(filters)
+    groups: dict[tuple[int, MJPFConfig, int], list[tuple[int, FloatArray]]] = {}
+    for k, (filt, obs) in enumerate(zip(filters, observations, strict=True)):
+        zn = _batchable(filt, obs)
+        if zn is None:
+            results[k] = filt.step(obs)
+        else:
+            key = (id(filt.model), filt.config, filt.n_particles)
+            groups.setdefault(key, []).append((k, zn))
+    for members in groups.values():
+        if len(members) == 1:
+            k, _ = members[0]
+            results[k] = filters[k].step(observations[k])
+            continue
+        batch = [filters[k] for k, _ in members]
+        for (k, _), result in zip(members, _step_batch(batch, [zn for _, zn in members])):
+            results[k] = result
+    return [r for r in results if r is not None]
+
+
+def _step_batch(filters: list[MJPF], zns: list[FloatArray]) -> list[StepResult]:
+    """One observed step of B filters of one model (see :func:`_batchable`), (B,) results."""
+    f0 = filters[0]
+    b_count = len(filters)
+    d, n, nw = f0.d, f0.n_particles, f0._n_words
+    zn = np.array(zns)  # (B, d)
+    u = np.empty((b_count, n))
+    for b, filt in enumerate(filters):
+        filt.step_index += 1
+        u[b] = filt.rng.random(n)
+    words = np.array([filt.words for filt in filters])
+    pos = f0._trans_keys.searchsorted(words + u, side="right")
+    new_words = f0._trans_cols.take(np.minimum(pos, f0._trans_cols.size - 1))  # (B, n)
+    cov_table = np.array([filt.cov_table for filt in filters])  # (B, 1, d, d)
+    q_pp0 = np.array([filt._q_pp0 for filt in filters])[:, None]  # (B, 1, d, d)
+    prior_pp = cov_table + q_pp0
+    control = f0._control.take(new_words, axis=0)  # (B, n, d)
+    means = np.array([filt.means for filt in filters])
+    prior_mean = np.empty_like(means)
+    prior_mean[:, :, :d] = means[:, :, :d] + control * f0.dt_s
+    prior_mean[:, :, d:] = control
+    prior_w = np.array([filt.weights for filt in filters])  # (B, n)
+    log_weights = np.array([filt.log_weights for filt in filters])
+    obs_cov = np.array([filt.obs_cov for filt in filters])[:, None]  # (B, 1, d, d)
+    obs_logdet = np.array([filt._obs_logdet for filt in filters])[:, None]  # (B, 1)
+
+    pu = joseph_position_update(prior_pp, obs_cov)  # (B, 1, ...)
+    innovation = zn[:, None, :] - prior_mean[:, :, :d]  # (B, n, d)
+    whitened = np.empty_like(innovation)
+    pos_step = np.empty_like(innovation)
+    maha = np.empty((b_count, n))
+    vel_step = np.empty_like(innovation)
+    q_vp = f0._q_vp
+    for b in range(b_count):
+        whitened[b] = innovation[b] @ pu.innovation_precision[b, 0]
+        pos_step[b] = whitened[b] @ prior_pp[b, 0]
+        maha[b] = np.einsum("ni,ni->n", innovation[b], whitened[b])
+        vel_step[b] = np.einsum("nij,nj->ni", q_vp.take(new_words[b], axis=0), whitened[b])
+    innovation_logdet = pu.innovation_logdet  # (B, 1): one value per filter
+    loglik = -0.5 * (maha + innovation_logdet + d * LOG_2PI)
+    post_mean = np.empty_like(prior_mean)
+    post_mean[:, :, :d] = prior_mean[:, :, :d] + pos_step
+    post_mean[:, :, d:] = control + vel_step
+
+    log_term = 0.5 * (pu.innovation_logdet - d * np.log(2.0)) - 0.25 * (
+        pu.prior_logdet + obs_logdet
+    )
+    theta_i = hellinger_from_bhattacharyya(np.maximum(0.25 * maha + log_term, 0.0))
+    theta_w = log_weights + loglik
+    top = theta_w.max(axis=1)
+    shifted = theta_w - top[:, None]
+    total = np.exp(shifted).sum(axis=1)
+    log_total = np.log(total)
+    log_w = shifted
+    log_w -= log_total[:, None]
+    w = np.exp(log_w)
+    ess_all = 1.0 / (w * w).sum(axis=1)
+
+    out: list[StepResult] = []
+    for b, filt in enumerate(filters):
+        predicted = filt._state_raw(prior_w[b] @ prior_mean[b])
+        log_pred = float(top[b]) + float(log_total[b])
+        theta = aggregate(theta_i[b], prior_w[b], filt.config.aggregate, theta_w[b])
+        words_b = new_words[b]
+        predicted_words = np.asarray(
+            np.bincount(words_b, weights=prior_w[b], minlength=nw), dtype=np.float64
+        )
+        support = filt._normalise_log(filt._word_log_support(zn[b]))
+        discrete = symmetric_kl(predicted_words, support, filt.config.kl_smoothing)
+        w_b, log_w_b = w[b], log_w[b]
+        ess = float(ess_all[b])
+        post_b = post_mean[b]
+        updated = filt._state_raw(w_b @ post_b)
+        word = int(np.bincount(words_b, weights=w_b, minlength=nw).argmax())
+        cov_id = filt.cov_id.astype(np.int64)
+        resampled = ess < filt.config.resample_threshold * n
+        if resampled:
+            idx = systematic_resample(w_b, filt.rng)
+            words_b, cov_id = words_b.take(idx), cov_id.take(idx)
+            post_b = post_b.take(idx, axis=0)
+            w_b = np.full(n, 1.0 / n)
+            log_w_b = np.full(n, -np.log(n))
+        filt.words, filt.means, filt.cov_table, filt.cov_id = (
+            words_b, post_b, pu.posterior_pp[b], cov_id
+        )  # fmt: skip
+        filt.weights, filt.log_weights = w_b, log_w_b
+        filt._adapt_noise(zn[b])
+        out.append(
+            StepResult(
+                filt.step_index, filt.step_index * filt.dt_s, True, predicted, updated, word,
+                theta, discrete, ess, bool(resampled), log_pred,
+            )  # fmt: skip
+        )
+    return out
