@@ -288,15 +288,20 @@ class MJPF:
         Runs after the step's update, so step k is filtered with the λ of steps < k. The λ
         applied (``noise_scale``) follows the estimate to within :data:`NOISE_SCALE_TOLERANCE`.
         """
+        if self._rescale_noise(zn):
+            self._set_letter_support()
+
+    def _rescale_noise(self, zn: FloatArray) -> bool:
+        """:meth:`_adapt_noise` but the letters' support; whether that needs rebuilding."""
         noise = self._noise
         if noise is None:
-            return
+            return False
         scale = noise.push(self.step_index, zn)
         if noise.updates == self._noise_updates:
-            return  # λ not recomputed: it was compared (and applied if it moved) already
+            return False  # λ not recomputed: it was compared (and applied if it moved) already
         self._noise_updates = noise.updates
         if (np.abs(scale - self.noise_scale) <= NOISE_SCALE_TOLERANCE * self.noise_scale).all():
-            return
+            return False
         self.noise_scale = scale.copy()
         r_diag = self._r_base * scale
         self.obs_cov = np.diag(r_diag)
@@ -309,7 +314,7 @@ class MJPF:
         else:
             self._q_pp = self._q_pp_base.copy()
             self._q_pp[:, diag, diag] += extra
-        self._set_letter_support()
+        return True
 
     def _word_log_support(self, zn: FloatArray) -> FloatArray:
         """ln p(W | Z) up to a constant: word prior × N(z; state letter of W, Σ_s + R)."""

@@ -27,8 +27,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.abnormality import aggregate, hellinger_from_bhattacharyya, symmetric_kl
-from agents.kalman import LOG_2PI, joseph_position_update
+from agents.abnormality import Aggregate, aggregate, hellinger_from_bhattacharyya
+from agents.kalman import LOG_2PI, joseph_position_update, slogdet_stacked, solve_stacked
 from agents.mjpf import MJPF, MJPFConfig, StepResult, systematic_resample
 
 FloatArray = NDArray[np.float64]
@@ -83,7 +83,8 @@ def step_many(
             results[k] = filters[k].step(observations[k])
             continue
         batch = [filters[k] for k, _ in members]
-        for (k, _), result in zip(members, _step_batch(batch, [zn for _, zn in members])):
+        stepped = _step_batch(batch, [zn for _, zn in members])
+        for (k, _), result in zip(members, stepped, strict=True):
             results[k] = result
     return [r for r in results if r is not None]
 
@@ -116,16 +117,10 @@ def _step_batch(filters: list[MJPF], zns: list[FloatArray]) -> list[StepResult]:
 
     pu = joseph_position_update(prior_pp, obs_cov)  # (B, 1, ...)
     innovation = zn[:, None, :] - prior_mean[:, :, :d]  # (B, n, d)
-    whitened = np.empty_like(innovation)
-    pos_step = np.empty_like(innovation)
-    maha = np.empty((b_count, n))
-    vel_step = np.empty_like(innovation)
-    q_vp = f0._q_vp
-    for b in range(b_count):
-        whitened[b] = innovation[b] @ pu.innovation_precision[b, 0]
-        pos_step[b] = whitened[b] @ prior_pp[b, 0]
-        maha[b] = np.einsum("ni,ni->n", innovation[b], whitened[b])
-        vel_step[b] = np.einsum("nij,nj->ni", q_vp.take(new_words[b], axis=0), whitened[b])
+    whitened = innovation @ pu.innovation_precision[:, 0]
+    pos_step = whitened @ prior_pp[:, 0]
+    maha = np.einsum("bni,bni->bn", innovation, whitened)
+    vel_step = np.einsum("bnij,bnj->bni", f0._q_vp.take(new_words, axis=0), whitened)
     innovation_logdet = pu.innovation_logdet  # (B, 1): one value per filter
     loglik = -0.5 * (maha + innovation_logdet + d * LOG_2PI)
     post_mean = np.empty_like(prior_mean)
@@ -144,24 +139,25 @@ def _step_batch(filters: list[MJPF], zns: list[FloatArray]) -> list[StepResult]:
     log_w = shifted
     log_w -= log_total[:, None]
     w = np.exp(log_w)
-    ess_all = 1.0 / (w * w).sum(axis=1)
+    ess_all = (1.0 / (w * w).sum(axis=1)).tolist()
+    predicted = _state_raw(f0, np.matmul(prior_w[:, None, :], prior_mean)[:, 0])
+    updated = _state_raw(f0, np.matmul(w[:, None, :], post_mean)[:, 0])
+    log_pred = [float(t) + float(lt) for t, lt in zip(top, log_total, strict=True)]
+    theta = _aggregate(filters, theta_i, prior_w, theta_w)
+
+    offsets = (np.arange(b_count) * nw)[:, None]
+    flat_words = (new_words + offsets).ravel()
+    predicted_words = np.bincount(flat_words, prior_w.ravel(), b_count * nw).astype(np.float64)
+    predicted_words = predicted_words.reshape(b_count, nw)
+    word = np.bincount(flat_words, w.ravel(), b_count * nw).reshape(b_count, nw).argmax(axis=1)
+    support = _normalise_log(_word_log_support(filters, zn))
+    discrete = _symmetric_kl(predicted_words, support, f0.config.kl_smoothing)
 
     out: list[StepResult] = []
+    rebuild: list[MJPF] = []
     for b, filt in enumerate(filters):
-        predicted = filt._state_raw(prior_w[b] @ prior_mean[b])
-        log_pred = float(top[b]) + float(log_total[b])
-        theta = aggregate(theta_i[b], prior_w[b], filt.config.aggregate, theta_w[b])
-        words_b = new_words[b]
-        predicted_words = np.asarray(
-            np.bincount(words_b, weights=prior_w[b], minlength=nw), dtype=np.float64
-        )
-        support = filt._normalise_log(filt._word_log_support(zn[b]))
-        discrete = symmetric_kl(predicted_words, support, filt.config.kl_smoothing)
-        w_b, log_w_b = w[b], log_w[b]
-        ess = float(ess_all[b])
-        post_b = post_mean[b]
-        updated = filt._state_raw(w_b @ post_b)
-        word = int(np.bincount(words_b, weights=w_b, minlength=nw).argmax())
+        words_b, w_b, log_w_b, post_b = new_words[b], w[b], log_w[b], post_mean[b]
+        ess = ess_all[b]
         cov_id = filt.cov_id.astype(np.int64)
         resampled = ess < filt.config.resample_threshold * n
         if resampled:
@@ -174,11 +170,75 @@ def _step_batch(filters: list[MJPF], zns: list[FloatArray]) -> list[StepResult]:
             words_b, post_b, pu.posterior_pp[b], cov_id
         )  # fmt: skip
         filt.weights, filt.log_weights = w_b, log_w_b
-        filt._adapt_noise(zn[b])
-        out.append(
-            StepResult(
-                filt.step_index, filt.step_index * filt.dt_s, True, predicted, updated, word,
-                theta, discrete, ess, bool(resampled), log_pred,
-            )  # fmt: skip
-        )
+        if filt._rescale_noise(zn[b]):
+            rebuild.append(filt)
+        result = StepResult(
+            filt.step_index, filt.step_index * filt.dt_s, True, predicted[b], updated[b],
+            int(word[b]), theta[b], discrete[b], ess, bool(resampled), log_pred[b],
+        )  # fmt: skip
+        out.append(result)
+    _set_letter_support(rebuild)
     return out
+
+
+def _state_raw(f0: MJPF, state_n: FloatArray) -> FloatArray:
+    """:meth:`MJPF._state_raw` of (B, 2d) normalised states."""
+    d = f0.d
+    out = np.empty_like(state_n)
+    out[:, :d] = state_n[:, :d] * f0._bounds_span + f0._bounds_low
+    out[:, d:] = state_n[:, d:] * f0._bounds_span
+    return out
+
+
+def _aggregate(
+    filters: list[MJPF], theta_i: FloatArray, prior_w: FloatArray, theta_w: FloatArray
+) -> list[float]:
+    """θ of each filter (:func:`agents.abnormality.aggregate` row by row)."""
+    method = filters[0].config.aggregate
+    if method is Aggregate.MINIMUM:
+        return [float(t) for t in theta_i.min(axis=1)]
+    if method is Aggregate.MAP:
+        pick = theta_w.argmax(axis=1)
+        return [float(theta_i[b, k]) for b, k in enumerate(pick.tolist())]
+    return [
+        aggregate(t, pw, method, tw) for t, pw, tw in zip(theta_i, prior_w, theta_w, strict=True)
+    ]
+
+
+def _word_log_support(filters: list[MJPF], zn: FloatArray) -> FloatArray:
+    """:meth:`MJPF._word_log_support` of B filters of one model, (B, W)."""
+    f0 = filters[0]
+    diff = zn[:, None, :] - f0._state_means  # (B, S, d)
+    prec = np.array([f._letter_prec for f in filters])
+    maha = np.einsum("bsi,bsij,bsj->bs", diff, prec, diff)
+    letter_ll = -0.5 * (maha + np.array([f._letter_logdet for f in filters]))
+    out: FloatArray = letter_ll.take(f0._word_letter, axis=1) + f0._log_word_prior
+    return out
+
+
+def _normalise_log(log_p: FloatArray) -> FloatArray:
+    """:meth:`MJPF._normalise_log` row by row, (B, K)."""
+    p = np.exp(log_p - log_p.max(axis=1)[:, None])
+    out: FloatArray = p / p.sum(axis=1)[:, None]
+    return out
+
+
+def _symmetric_kl(p: FloatArray, q: FloatArray, smoothing: float) -> list[float]:
+    """:func:`agents.abnormality.symmetric_kl` row by row."""
+    k = p.shape[-1]
+    ps = (1.0 - smoothing) * p + smoothing / k
+    qs = (1.0 - smoothing) * q + smoothing / k
+    return ((ps - qs) * (np.log(ps) - np.log(qs))).sum(axis=1).tolist()
+
+
+def _set_letter_support(filters: list[MJPF]) -> None:
+    """:meth:`MJPF._set_letter_support` of several filters of one model in one LAPACK batch."""
+    if not filters:
+        return
+    f0 = filters[0]
+    s_cov = f0._state_covs + np.array([f.obs_cov for f in filters])[:, None]  # (B, S, d, d)
+    eye = np.broadcast_to(f0._eye_stack[0], s_cov.shape)
+    prec = solve_stacked(s_cov, eye)
+    logdet = slogdet_stacked(s_cov)
+    for b, filt in enumerate(filters):
+        filt._letter_prec, filt._letter_logdet = prec[b], logdet[b]

@@ -7,8 +7,8 @@ import copy
 import numpy as np
 import pytest
 
-from agents.mjpf import MJPF, MJPFConfig, PositionNoise
 from agents import mjpf_batch
+from agents.mjpf import MJPF, MJPFConfig, PositionNoise
 from agents.mjpf_batch import step_many
 from tests.agents.learning.synthetic import standard_scenario
 from tests.agents.test_mjpf_reference import assert_same
