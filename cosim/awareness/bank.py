@@ -293,11 +293,27 @@ class AwarenessBank:
     def _own_filter(self, i: int) -> Generator[simpy.Event, Any, None]:
         filt = self.filters[i][i] if not self.limited else self.filters[i][0]
         inbox = self.inboxes[i][i] if not self.limited else self.inboxes[i][0]
+        # the own filter's θ decides nothing when every frame carries observations: then its
+        # steps are queued with the remote ones (same model: the observers' filters of i)
+        defer = (
+            self.deferred
+            if isinstance(filt, MJPFFilter)
+            and self.awareness.share == "observations"
+            and self.share_rule is None
+            else None
+        )
         while True:
             sample: Sample = yield inbox.get()
-            results = filt.step_at(sample.index, sample.observation[self.columns])
-            for result in results:
-                self.views.add(i, i, self.env.now, result, ViewSource.OWN_FILTER)
+            own: StepResult | DetectorResult | None = None
+            if defer is not None:
+                observation = sample.observation[self.columns]
+                source = ViewSource.OWN_FILTER
+                defer.add(filt, i, i, self.env.now, sample.index, observation, source)
+            else:
+                results = filt.step_at(sample.index, sample.observation[self.columns])
+                for result in results:
+                    self.views.add(i, i, self.env.now, result, ViewSource.OWN_FILTER)
+                own = results[-1]
             if self.limited:
                 position = (float(sample.observation[0]), float(sample.observation[1]))
                 retired = self.tables[i].own_sample(self.env.now, position)
@@ -305,9 +321,10 @@ class AwarenessBank:
                     del self.remote[i][j]
                     self._live_rows.pop((i, j))[4] = self.env.now
                 self._count(0, len(retired))
-            self._share(i, sample, results[-1])
+            self._share(i, sample, own)
 
-    def _share(self, i: int, sample: Sample, own: StepResult | DetectorResult) -> None:
+    def _share(self, i: int, sample: Sample, own: StepResult | DetectorResult | None) -> None:
+        """Send ``i``'s frame for ``sample`` (``own``: its filter's result, None if deferred)."""
         decision = self.share_rule(i, sample, own) if self.share_rule is not None else None
         if decision is None:
             position = (float(sample.observation[0]), float(sample.observation[1]))
@@ -319,6 +336,8 @@ class AwarenessBank:
         payload: object = sample
         size_bytes = self.sim.scenario.traffic.frame_bytes
         if decision.kind == "abnormality":
+            if own is None:
+                raise RuntimeError("an abnormality frame needs the own filter's result")
             payload = SharedAbnormality(i, sample.index, sample.time_s, own.theta, own.word)
             size_bytes = self.abnormality_bytes
         self.sim.transmit(
