@@ -21,6 +21,7 @@ covariance table above; split across modules they would have to expose it.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
@@ -161,6 +162,43 @@ class StepResult:
     log_likelihood: float = float("nan")
 
 
+class SupportCache:
+    """The letters' observation support of recent R values, shared by filters of one model.
+
+    ``(S_s + R)⁻¹`` and ``ln |S_s + R|`` for the S letters cost S LAPACK calls each time R is
+    rebuilt (when the noise scale λ moved). Filters of the same vehicle in different observers
+    often hold bit-identical λ (they received the same samples), so they look the result up by
+    the bytes of R. The value stored is what the computation returns for that R, so a hit is
+    exact. At most ``size`` entries are kept (the oldest is dropped first).
+
+    Parameters
+    ----------
+    size : int
+        Entries kept.
+    """
+
+    def __init__(self, size: int = 64) -> None:
+        self.size = size
+        self._entries: OrderedDict[bytes, tuple[FloatArray, FloatArray]] = OrderedDict()
+        self.hits = 0
+        self.misses = 0
+
+    def get(self, key: bytes) -> tuple[FloatArray, FloatArray] | None:
+        """The entry for ``key`` (R's bytes), or None."""
+        hit = self._entries.get(key)
+        if hit is None:
+            self.misses += 1
+        else:
+            self.hits += 1
+        return hit
+
+    def put(self, key: bytes, value: tuple[FloatArray, FloatArray]) -> None:
+        """Store ``value`` (precisions (S, d, d), log-determinants (S,)) for ``key``."""
+        self._entries[key] = value
+        if len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+
+
 class MJPF:
     """Markov Jump Particle Filter for one vehicle's model.
 
@@ -171,6 +209,8 @@ class MJPF:
     rng : numpy Generator
         Drives word sampling, initialisation and resampling.
     config : MJPFConfig
+    support_cache : SupportCache, optional
+        Shared with other filters of the same model (see :class:`SupportCache`).
     """
 
     def __init__(
@@ -179,6 +219,7 @@ class MJPF:
         n_particles: int,
         rng: np.random.Generator,
         config: MJPFConfig | None = None,
+        support_cache: SupportCache | None = None,
     ) -> None:
         if n_particles < 1:
             raise MJPFError(f"expected n_particles >= 1, got {n_particles}")
@@ -242,6 +283,7 @@ class MJPF:
         self._state_covs = np.asarray(model.state_covs, dtype=np.float64)
         self._eye_stack = np.broadcast_to(np.eye(d), self._state_covs.shape)
         self._noise_updates = 0
+        self.support_cache = support_cache
         self.noise_scale = np.ones(d)
         """λ per column: R = λ · R₀ (1 without adaptation)."""
         self._noise = (
@@ -278,9 +320,16 @@ class MJPF:
     # ------------------------------------------------------------------ helpers
     def _set_letter_support(self) -> None:
         """Observation support of each state letter, N(z; μ_s, Σ_s + R), for the current R."""
+        cache = self.support_cache
+        key = self.obs_cov.tobytes() if cache is not None else b""
+        if cache is not None and (hit := cache.get(key)) is not None:
+            self._letter_prec, self._letter_logdet = hit
+            return
         s_cov = self._state_covs + self.obs_cov
         self._letter_prec = solve_stacked(s_cov, self._eye_stack)
         self._letter_logdet = slogdet_stacked(s_cov)
+        if cache is not None:
+            cache.put(key, (self._letter_prec, self._letter_logdet))
 
     def _adapt_noise(self, zn: FloatArray) -> None:
         """Feed the noise estimator with step k's observation; rescale R and Q's extra if λ moved.

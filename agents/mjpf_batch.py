@@ -233,12 +233,22 @@ def _symmetric_kl(p: FloatArray, q: FloatArray, smoothing: float) -> list[float]
 
 def _set_letter_support(filters: list[MJPF]) -> None:
     """:meth:`MJPF._set_letter_support` of several filters of one model in one LAPACK batch."""
-    if not filters:
+    todo: list[MJPF] = []
+    for filt in filters:
+        cache = filt.support_cache
+        hit = cache.get(filt.obs_cov.tobytes()) if cache is not None else None
+        if hit is None:
+            todo.append(filt)
+        else:
+            filt._letter_prec, filt._letter_logdet = hit
+    if not todo:
         return
-    f0 = filters[0]
-    s_cov = f0._state_covs + np.array([f.obs_cov for f in filters])[:, None]  # (B, S, d, d)
+    f0 = todo[0]
+    s_cov = f0._state_covs + np.array([f.obs_cov for f in todo])[:, None]  # (B, S, d, d)
     eye = np.broadcast_to(f0._eye_stack[0], s_cov.shape)
     prec = solve_stacked(s_cov, eye)
     logdet = slogdet_stacked(s_cov)
-    for b, filt in enumerate(filters):
+    for b, filt in enumerate(todo):
         filt._letter_prec, filt._letter_logdet = prec[b], logdet[b]
+        if filt.support_cache is not None:
+            filt.support_cache.put(filt.obs_cov.tobytes(), (prec[b], logdet[b]))

@@ -51,7 +51,7 @@ from numpy.typing import NDArray
 
 from agents.evaluation import RocCurve
 from agents.mjpf import MJPF as MJPFFilter
-from agents.mjpf import StepResult
+from agents.mjpf import StepResult, SupportCache
 from cosim.awareness.deferred import DeferredSteps
 from cosim.awareness.evaluation import PairSeries, evaluate_pairs
 from cosim.awareness.gaps import GapFill, flush_all, gap_fills
@@ -171,6 +171,8 @@ class AwarenessBank:
         )
         self.limited = self.rule.mode != "all"
         self.filter_counts = {"created": 0, "retired": 0, "live": 0, "peak_live": 0}
+        self._support_caches: dict[int, SupportCache] = {}
+        """Per observed vehicle: the letters' support of recent R values (exact reuse)."""
         self.filter_log: list[list[Any]] = []
         """Remote filters of the neighbour-limited bank: [observer, observed, generation,
         created_s, retired_s (None while live)]."""
@@ -232,7 +234,8 @@ class AwarenessBank:
         rng = sim.streams.generator(Purpose.FILTER, *key)
         if self.awareness.detector == MJPF:
             config = mjpf_config(self.awareness, model)
-            return MJPFFilter(model, self.awareness.n_particles, rng, config)
+            cache = self._support_caches.setdefault(j, SupportCache())
+            return MJPFFilter(model, self.awareness.n_particles, rng, config, cache)
         training = plugin_training(self.models, self.awareness)[j]
         return PluginFilter(self.awareness.detector, training, model.dt_s, rng)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from agents import mjpf_batch
-from agents.mjpf import MJPF, MJPFConfig, PositionNoise
+from agents.mjpf import MJPF, MJPFConfig, PositionNoise, SupportCache
 from agents.mjpf_batch import step_many
 from tests.agents.learning.synthetic import standard_scenario
 from tests.agents.test_mjpf_reference import assert_same
@@ -19,6 +19,8 @@ def filters_and_inputs(
 ) -> tuple[list[MJPF], list[list[np.ndarray | None]]]:
     """``count`` filters of one model (own streams, some sharing one) and their observations.
 
+    The filters share one :class:`SupportCache` (a small one, so entries are also dropped).
+
     Each filter sees the stop run from its own start with its own losses (and a NaN row), so
     the batch mixes initialised and uninitialised filters, observed and lost steps, and
     diverging noise scales λ.
@@ -27,9 +29,10 @@ def filters_and_inputs(
     obs = sc.stop_run.observations
     rng = np.random.default_rng(seed)
     filters, inputs = [], []
+    cache = SupportCache(size=8)  # shared by the batch; each loop copy gets its own
     for b in range(count):
         stream = np.random.default_rng(1000 + b % 3)  # some filters share a stream (CRN)
-        filters.append(MJPF(sc.model, 40, stream, config))
+        filters.append(MJPF(sc.model, 40, stream, config, cache))
         start = 280 + 7 * b
         seq: list[np.ndarray | None] = []
         for k in range(180):
@@ -79,6 +82,8 @@ def test_step_many_equals_the_loop_bit_for_bit(
         assert f.rng.bit_generator.state == g.rng.bit_generator.state
     batch_path = config.position_noise is PositionNoise.POOLED and config.jump_probability == 0
     assert (sum(batched) > 300) == batch_path  # most observed steps went through the batch
+    cache = batch[0].support_cache
+    assert cache is not None and cache.hits > 0 and cache.misses > 0
 
 
 def test_step_many_rejects_mismatched_inputs() -> None:
