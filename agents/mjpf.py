@@ -285,6 +285,7 @@ class MJPF:
         self._noise_updates = 0
         self.support_cache = support_cache
         self.noise_scale = np.ones(d)
+        self._noise_scale_values = self.noise_scale.tolist()
         """λ per column: R = λ · R₀ (1 without adaptation)."""
         self._noise = (
             NoiseScaleEstimator(np.asarray(model.noise_reference), cfg.noise_window)
@@ -349,9 +350,14 @@ class MJPF:
         if noise.updates == self._noise_updates:
             return False  # λ not recomputed: it was compared (and applied if it moved) already
         self._noise_updates = noise.updates
-        if (np.abs(scale - self.noise_scale) <= NOISE_SCALE_TOLERANCE * self.noise_scale).all():
+        # |λ - λ_applied| <= tol · λ_applied per column, in Python floats (same IEEE operations)
+        applied = self._noise_scale_values
+        values = scale.tolist()
+        tol = NOISE_SCALE_TOLERANCE
+        if all(abs(a - b) <= tol * b for a, b in zip(values, applied, strict=True)):
             return False
         self.noise_scale = scale.copy()
+        self._noise_scale_values = values
         r_diag = self._r_base * scale
         self.obs_cov = np.diag(r_diag)
         self._obs_logdet = float(np.log(r_diag).sum())

@@ -103,6 +103,7 @@ class NoiseScaleEstimator:
         if window < 1:
             raise ValueError(f"expected window >= 1, got {window}")
         self.reference = ref
+        self._reference = ref.tolist()
         self.window = int(window)
         self.min_samples = min(int(min_samples), self.window)
         self._buffer = np.zeros((ref.size, self.window))  # (d, N): each column contiguous
@@ -121,35 +122,43 @@ class NoiseScaleEstimator:
         A second difference is formed only from three consecutive steps; a gap (a lost
         sample) restarts the chain.
         """
-        zv = np.asarray(z, dtype=np.float64)
+        # d is a handful of columns: Python floats (the same IEEE operations as numpy's
+        # element-wise ones, in the same order) cost less than a numpy call per operation
+        zv = np.asarray(z, dtype=np.float64).tolist()
         self._last = [(s, v) for s, v in self._last if s >= step - 2]
         self._last.append((step, zv))
         if len(self._last) == 3 and self._last[0][0] == step - 2 and self._last[1][0] == step - 1:
-            diff = zv - 2.0 * self._last[1][1] + self._last[0][1]
-            squared = diff * diff
+            z1, z0 = self._last[1][1], self._last[0][1]
+            diff = [c - 2.0 * b + a for c, b, a in zip(zv, z1, z0, strict=True)]
+            squared = [v * v for v in diff]
             slot = self._count % self.window
-            if self._sorted is not None:
-                self._insert(self._sorted, squared, slot)
+            columns = self._sorted
+            if columns is not None and not all(math.isfinite(v) for v in squared):
+                columns = self._sorted = None
+            if columns is not None:
+                if self._count >= self.window:
+                    for column, old in zip(columns, self._buffer[:, slot].tolist(), strict=True):
+                        del column[bisect.bisect_left(column, old)]
+                for column, value in zip(columns, squared, strict=True):
+                    bisect.insort(column, value)
             self._buffer[:, slot] = squared
             self._count += 1
             n = min(self._count, self.window)
             if n >= self.min_samples:
-                ratio = self._median(n) / self.reference
-                self.scale = np.maximum(ratio, 1.0)
+                if columns is None:
+                    ratio = column_median(self._buffer[:, :n]) / self.reference
+                    self.scale = np.maximum(ratio, 1.0)
+                else:
+                    # max(r, 1.0) is np.maximum(r, 1.0) for the finite r of the sorted columns
+                    half = n // 2
+                    if n % 2:
+                        med = [column[half] for column in columns]
+                    else:
+                        med = [0.5 * (column[half - 1] + column[half]) for column in columns]
+                    values = [max(m / r, 1.0) for m, r in zip(med, self._reference, strict=True)]
+                    self.scale = np.array(values)
                 self.updates += 1
         return self.scale
-
-    def _insert(self, columns: list[list[float]], squared: FloatArray, slot: int) -> None:
-        """Insert ``squared`` into the sorted ``columns``; drop the value ``slot`` held."""
-        new = squared.tolist()
-        if not all(math.isfinite(v) for v in new):
-            self._sorted = None
-            return
-        if self._count >= self.window:
-            for column, old in zip(columns, self._buffer[:, slot].tolist(), strict=True):
-                del column[bisect.bisect_left(column, old)]
-        for column, value in zip(columns, new, strict=True):
-            bisect.insort(column, value)
 
     def _median(self, n: int) -> FloatArray:
         """Median of each column's window of ``n`` values, (d,) (as :func:`column_median`)."""
