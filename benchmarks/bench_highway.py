@@ -14,7 +14,7 @@ alternating with this one.
 
 Setup: ``scenarios/highway.toml`` (WINNER+ B1, 3 dB log-normal shadowing, no fast fading,
 −85 dBm CCA, −95 dBm noise, 190 B + 30 B at 10 Hz, 18 Mbps, 23 dBm, parked vehicles at equal
-spacing on a wrapped road; cut-off −120 dBm for the SINR receiver, −110 dBm for the threshold
+spacing on a wrapped road; cut-off −120 dBm for the SINR receiver, −100 dBm for the threshold
 receiver), ``outputs.frames = "none"``, no awareness. "kernel" is
 :class:`cosim.engine.kernel.Simulation` (sensors, sample log, motion ticks, content policy);
 "network" is the same :class:`~cosim.net.medium.Medium`, stations and channel stages with a bare
@@ -76,9 +76,11 @@ def scenario(
             table["channel"].pop(key, None)
         if not any(s.startswith("radio.cutoff_dbm=") for s in extra):
             # Interference under -89 dBm (16 dB SIR at the -73 dBm sensitivity of 18 Mbps)
-            # never changes a threshold decision: at -110 dBm its PDR per bin equals that of
-            # a run without cut-off (`cutoff`), and its rows are 12 % cheaper than at -120.
-            table["radio"]["cutoff_dbm"] = -110.0
+            # never changes a threshold decision, and a link of mean -100 dBm reaches -89 only
+            # with an 11 dB (3.7 sigma) shadow: at -100 dBm the PDR per bin differs from a run
+            # without cut-off (`cutoff`) by a mean 1.4e-5 (max 1.2e-4), with 162 candidates per
+            # frame instead of 290 at -110.
+            table["radio"]["cutoff_dbm"] = -100.0
     return validate_table(table, str(SCENARIO), "highway", SCENARIO.parent)
 
 
@@ -272,7 +274,7 @@ def main() -> None:
         # The kernel's PDR per 25 m bin at the scenario's cut-off and with none (−200 dBm: every
         # station a receiver and an interferer of every frame), same seed.
         for rec, cutoffs in (
-            ("threshold", (-110.0, -100.0, -200.0)),
+            ("threshold", (-100.0, -110.0, -200.0)),
             ("sinr", (-120.0, -110.0, -200.0)),
         ):
             for cutoff in cutoffs:

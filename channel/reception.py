@@ -116,14 +116,15 @@ class ThresholdReception:
         Deterministic: ``rng`` is not used.
         """
         sensitivity = self.rate_sensitivity_dbm(rate_mbps)
-        capture = self.capture_db(rate_mbps, frame_bytes)
         rx = np.asarray(rx_power_dbm, dtype=np.float64)
         interference = np.asarray(interference_mw, dtype=np.float64)
         below = rx < sensitivity
         if not np.count_nonzero(interference):  # NaN counts, as in any(); cheaper on small n
-            # The common case (no overlapping frame).
+            # The common case (no overlapping frame): no capture threshold needed.
+            _check_frame(frame_bytes)
             cause = below.view(np.int8) * _PRO
             return Reception(decoded=~below, cause=cause, sinr_db=np.full(rx.shape, np.inf))
+        capture = self.capture_db(rate_mbps, frame_bytes)
         # Only the receivers with an interferer need the ratio (usually a small subset).
         hit = (interference != 0.0).nonzero()[0]  # NaN counts, as in flatnonzero; 2× faster
         sir_hit_db = np.log10(interference[hit])

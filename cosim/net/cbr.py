@@ -92,11 +92,33 @@ class BusyRatioTracker:
         self.busy[stations] = True
         self.since_s[stations] = now_s
 
+    def turn_busy_one(self, station: int, now_s: float) -> None:
+        """:meth:`turn_busy` of one station (a frame's sender: no index array to build)."""
+        self.materialize()
+        self.busy[station] = True
+        self.since_s[station] = now_s
+
     def turn_idle(self, stations: IntArray, now_s: float) -> None:
         """Mark ``stations`` (currently busy) idle from ``now_s``, adding their busy interval."""
         self.materialize()
         self.busy[stations] = False
         self._add(stations, self.since_s[stations], now_s)
+
+    def turn_idle_one(self, station: int, now_s: float) -> None:
+        """:meth:`turn_idle` of one station, with the same arithmetic per window."""
+        self.materialize()
+        self.busy[station] = False
+        w = self.window_s
+        start_s = float(self.since_s[station])
+        k_end = int(now_s // w)
+        self._grow(k_end)
+        k = int(start_s // w)
+        if k == k_end:
+            self._acc[k_end, station] += now_s - start_s
+        else:
+            self._acc[k, station] += (k + 1) * w - start_s
+            self._acc[k + 1 : k_end, station] += w
+            self._acc[k_end, station] += now_s - k_end * w
 
     def _grow(self, k_end: int) -> None:
         if k_end >= self._acc.shape[0]:
@@ -120,7 +142,8 @@ class BusyRatioTracker:
         self._grow(k_end)
         if stations.shape[0] == 0:
             return
-        if int(start_s.min() // w) == k_end:  # the usual case: all within the end's window
+        # The usual case: all within the end's window.
+        if int(np.minimum.reduce(start_s) // w) == k_end:
             self._acc[k_end][stations] += end_s - start_s
             return
         k_start = (start_s // w).astype(np.intp)

@@ -402,10 +402,10 @@ class Medium:
         else:
             cbr.materialize()
             on = cand[(air.power_mw[cand] >= self._cbr_mw) & ~cbr.busy[cand]]
-            if not cbr.busy[s]:
-                on = np.append(on, s)
             if on.shape[0]:
                 cbr.turn_busy(on, now)
+            if not cbr.busy[s]:
+                cbr.turn_busy_one(s, now)
 
         for subscriber in self.subscribers:
             subscriber.on_frame(frame, LossCause.NONE)
@@ -441,10 +441,10 @@ class Medium:
                 busy_cbr &= air.power_mw[cand] < self._cbr_mw
                 busy_cbr &= ~air.transmitting[cand]
             off = cand[busy_cbr]
-            if air.power_mw[s] < self._cbr_mw:
-                off = np.append(off, s)
             if off.shape[0]:
                 cbr.turn_idle(off, now)
+            if air.power_mw[s] < self._cbr_mw:
+                cbr.turn_idle_one(s, now)
 
         outcome = self._reception.decide(
             fr.rx_power_dbm,
