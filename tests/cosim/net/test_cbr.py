@@ -85,3 +85,16 @@ def test_carrier_sense_busy_time_lies_between_own_airtime_and_cbr_busy_time(run:
         own_s = float(np.sum(frames["tx_end_s"][mine] - frames["tx_start_s"][mine]))
         assert own_s - 1e-9 <= busy_s[station] <= cbr_busy_s[station] + 1e-9
     assert np.any(busy_s < cbr_busy_s - 1e-3)  # energy between −85 and −65 dBm, not locked on
+
+
+@pytest.mark.parametrize(("start_s", "end_s"), [(0.01, 0.07), (0.05, 0.33), (0.0999, 0.1001)])
+def test_one_station_transitions_add_what_the_array_ones_add(start_s: float, end_s: float) -> None:
+    from cosim.net.cbr import BusyRatioTracker
+
+    one, many = BusyRatioTracker(3), BusyRatioTracker(3)
+    one.turn_busy_one(1, start_s)
+    many.turn_busy(np.array([1]), start_s)
+    one.turn_idle_one(1, end_s)
+    many.turn_idle(np.array([1]), end_s)
+    np.testing.assert_array_equal(one.ratios(0.4), many.ratios(0.4))
+    assert one.ratios(0.4)[1].sum() * WINDOW_S == pytest.approx(end_s - start_s, abs=1e-15)
