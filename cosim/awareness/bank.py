@@ -37,6 +37,10 @@ created at its first frame and never retired gives bit for bit the all-pairs res
 re-created filter (generation g ≥ 1) gets the stream ``(FILTER, j, i, g)``. Their steps feed only
 the view log, so they run late, batched across the observers of one vehicle, with the results
 and the row order of running them at once (:mod:`cosim.awareness.deferred`).
+
+Why this module is long: the all-pairs and the neighbour-limited bank share the sample, frame
+and sharing paths (what a frame carries, the own filter, the view log); split, each path would
+be written twice.
 """
 
 from __future__ import annotations
