@@ -163,6 +163,22 @@ def alarm_indices(scores: FloatArray, threshold: float, consecutive: int) -> NDA
     return (starts[long_enough] + consecutive - 1).astype(np.int64)
 
 
+def alarm_state(scores: FloatArray, threshold: float, consecutive: int) -> NDArray[np.bool_]:
+    """The alarm a detector with the m-consecutive rule declares at each sample, (T,) bool.
+
+    The alarm is on from the sample that raises it (:func:`alarm_indices`: the m-th of a run
+    at or above ``threshold``) to the end of that run; off elsewhere. It is the decision rule
+    behind the detection delay and the false alarms per minute, per sample.
+    """
+    if consecutive < 1:
+        raise EvaluationError(f"expected consecutive >= 1, got {consecutive}")
+    above = np.asarray(scores) >= threshold
+    # run length so far: index minus the index of the last sample below the threshold
+    index = np.arange(above.size)
+    last_below = np.maximum.accumulate(np.where(above, -1, index))
+    return np.asarray(above & (index - last_below >= consecutive), dtype=np.bool_)
+
+
 @dataclass(frozen=True)
 class Detection:
     """When an abnormal interval was detected, and the false alarms of normal driving.
@@ -282,6 +298,8 @@ def detection_metrics(
     dict
         ``auc``, ``tpr_at_fpr_0.05``, ``balanced_accuracy``, ``acc`` (at ``threshold``),
         ``acc_never_fire`` (a detector that never fires: the normal fraction),
+        ``acc_alarm_state`` (ACC of the alarm the m-consecutive rule declares at each sample,
+        :func:`alarm_state`: a different decision rule from ``acc``'s per-sample one),
         ``abnormal_fraction``, ``detection_delay_s`` (None: not detected), ``detected``,
         ``false_alarms``, ``false_alarms_before_onset``, ``false_alarms_per_minute``,
         ``mean_theta_normal``, ``mean_theta_abnormal``. Class-dependent figures are None when
@@ -298,6 +316,7 @@ def detection_metrics(
         "balanced_accuracy": balanced_accuracy(counts) if both else None,
         "acc": counts.accuracy,
         "acc_never_fire": float(np.mean(~y)),
+        "acc_alarm_state": float(np.mean(alarm_state(s, threshold, consecutive) == y)),
         "abnormal_fraction": float(np.mean(y)),
         "detected": found.delay_s is not None,
         "detection_delay_s": found.delay_s,

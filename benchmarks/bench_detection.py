@@ -11,6 +11,12 @@ for variants the defaults were not tuned on:
 - ``laps2``, ``laps6``: models learned from 2 or 6 training laps instead of 4, seeds 1–5;
 - ``noise``: the test run's sensor noise doubled (training unchanged), seeds 1–5.
 
+Beside the per-sample ACC it reports the ACC of the alarm state the m-consecutive rule
+declares (``acc_alarm_state``, :func:`agents.evaluation.alarm_state`), a different decision
+rule: the one behind the detection delay and the false alarms per minute.
+Run the families in two processes with ``--only``, e.g. ``--only base seeds pedestrian`` and
+``--only laps2 laps6 noise`` with different ``--out`` files, then merge them with ``--merge``.
+
 Models are learned once per training variant into a cache under a temporary directory. The
 figures are written as JSON (default ``benchmarks/results/detection.json``) and printed as a
 Markdown table; docs/awareness.md quotes them. Not a timed benchmark: wall time is printed for
@@ -47,6 +53,7 @@ KEYS = (
     "balanced_accuracy",
     "acc",
     "acc_never_fire",
+    "acc_alarm_state",
     "mean_theta_normal",
     "detection_delay_s",
     "false_alarms_per_minute",
@@ -103,17 +110,13 @@ def interval(values: list[float]) -> dict[str, float]:
     return {"mean": float(a.mean()), "ci95": half, "min": float(a.min()), "max": float(a.max())}
 
 
-def main() -> int:
-    """Run every family and write the JSON figures."""
-    parser = argparse.ArgumentParser(description="detection benchmark over seeds and variants")
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/detection.json")
-    parser.add_argument("--only", nargs="*", help="families to run (default: all)")
-    args = parser.parse_args()
+def run_families(only: list[str] | None) -> dict[str, Any]:
+    """Run the families (all, or those named in ``only``) and summarise each."""
     start = time.perf_counter()
     results: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp_name:
         for family, runs in families(Path(tmp_name)).items():
-            if args.only and family not in args.only:
+            if only and family not in only:
                 continue
             rows = [pair_metrics(overrides) for overrides in runs]
             summary: dict[str, Any] = {"runs": rows, "not_detected": 0}
@@ -121,34 +124,69 @@ def main() -> int:
                 values = [r[key] for r in rows if r.get(key) is not None]
                 if values:
                     summary[key] = interval([float(v) for v in values])
-            summary["acc_minus_never_fire"] = interval(
-                [float(r["acc"]) - float(r["acc_never_fire"]) for r in rows]
-            )
+            for key in ("acc", "acc_alarm_state"):
+                summary[f"{key}_minus_never_fire"] = interval(
+                    [float(r[key]) - float(r["acc_never_fire"]) for r in rows]
+                )
             summary["not_detected"] = sum(1 for r in rows if not r["detected"])
             results[family] = summary
             print(f"{family}: done ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    header = "| family | AUC | TPR@FPR≤0.05 | bal. acc | ACC | never-fire ACC | ACC − never-fire |"
-    header += " θ normal | delay s | false alarms/min | not detected |"
-    print(header)
-    print("|" + "---|" * 11)
+    return results
+
+
+TABLE = (
+    ("auc", 3),
+    ("tpr_at_fpr_0.05", 3),
+    ("balanced_accuracy", 3),
+    ("acc", 3),
+    ("acc_never_fire", 3),
+    ("acc_minus_never_fire", 4),
+    ("acc_alarm_state", 3),
+    ("acc_alarm_state_minus_never_fire", 4),
+    ("mean_theta_normal", 3),
+    ("detection_delay_s", 3),
+    ("false_alarms_per_minute", 2),
+)
+
+
+def table(results: dict[str, Any]) -> str:
+    """The summaries as a Markdown table (mean ± 95 % half width)."""
+    lines = [
+        "| family | AUC | TPR@FPR≤0.05 | bal. acc | ACC | never-fire ACC | ACC − never-fire |"
+        " ACC alarm state | alarm state − never-fire | θ normal | delay s | false alarms/min |"
+        " not detected |",
+        "|" + "---|" * (len(TABLE) + 2),
+    ]
     for family, s in results.items():
         cells = [
-            f"{s[k]['mean']:.3f} ± {s[k]['ci95']:.3f}" if k in s else "-"
-            for k in (
-                "auc",
-                "tpr_at_fpr_0.05",
-                "balanced_accuracy",
-                "acc",
-                "acc_never_fire",
-                "acc_minus_never_fire",
-                "mean_theta_normal",
-                "detection_delay_s",
-                "false_alarms_per_minute",
-            )
+            f"{s[k]['mean']:.{d}f} ± {s[k]['ci95']:.{d}f}" if k in s else "-" for k, d in TABLE
         ]
-        print(f"| {family} | " + " | ".join(cells) + f" | {s['not_detected']}/5 |")
+        runs = len(s["runs"])
+        lines.append(f"| {family} | " + " | ".join(cells) + f" | {s['not_detected']}/{runs} |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    """Run every family (or merge earlier outputs) and write the JSON figures."""
+    parser = argparse.ArgumentParser(description="detection benchmark over seeds and variants")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/detection.json")
+    parser.add_argument("--only", nargs="*", help="families to run (default: all)")
+    parser.add_argument(
+        "--merge", nargs="*", type=Path, help="merge these outputs into --out instead of running"
+    )
+    args = parser.parse_args()
+    start = time.perf_counter()
+    if args.merge:
+        results: dict[str, Any] = {}
+        for path in args.merge:
+            results.update(json.loads(path.read_text(encoding="utf-8")))
+        order = ("base", "seeds", "pedestrian", "noise", "laps2", "laps6")
+        results = {k: results[k] for k in sorted(results, key=order.index)}
+    else:
+        results = run_families(args.only)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    print(table(results))
     print(f"wall {time.perf_counter() - start:.0f} s", file=sys.stderr)
     return 0
 

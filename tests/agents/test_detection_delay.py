@@ -8,7 +8,9 @@ from sklearn.metrics import balanced_accuracy_score
 from sklearn.metrics import roc_curve as sk_roc_curve
 
 from agents.evaluation import (
+    EvaluationError,
     alarm_indices,
+    alarm_state,
     balanced_accuracy,
     confusion,
     detect,
@@ -108,3 +110,42 @@ def test_evaluation_window_is_centred_on_the_abnormal_interval() -> None:
     assert evaluation_window(label, 0) == slice(0, 1000)
     _, late = series(1000, 950, 1000)
     assert evaluation_window(late, 200) == slice(800, 1000)  # clipped at the end
+
+
+def alarm_state_loop(scores: np.ndarray, threshold: float, m: int) -> np.ndarray:
+    """Reference: walk the series, counting the run of samples at or above the threshold."""
+    state = np.zeros(scores.size, dtype=bool)
+    run = 0
+    for k, value in enumerate(scores):
+        run = run + 1 if value >= threshold else 0
+        state[k] = run >= m
+    return state
+
+
+def test_alarm_state_is_on_from_the_raising_sample_to_the_end_of_its_run() -> None:
+    t, label = series(40, 20, 30)
+    theta = np.full(40, 0.1)
+    theta[3:5] = 0.8  # 2 samples: no alarm with m = 3
+    theta[8:12] = 0.8  # false alarm raised at 10, held through 11
+    theta[20:29] = 0.9  # detected at 22, held through 28; the label ends at 29
+    theta[30:33] = 0.5  # exactly at the threshold counts: alarm at 32, after the label
+    state = alarm_state(theta, 0.5, 3)
+    np.testing.assert_array_equal(np.flatnonzero(state), [10, 11, *range(22, 29), 32])
+    np.testing.assert_array_equal(np.flatnonzero(np.diff(state.astype(int)) == 1) + 1, [10, 22, 32])
+    np.testing.assert_array_equal(alarm_indices(theta, 0.5, 3), [10, 22, 32])
+    m = detection_metrics(t, theta, label, 0.5, consecutive=3)
+    # errors: 2 false-alarm samples, 2 misses before the alarm (20, 21), 1 miss at 29, 1 at 32
+    assert m["acc_alarm_state"] == pytest.approx(1.0 - 6 / 40)
+    assert m["acc"] == pytest.approx(1.0 - (2 + 4 + 1 + 3) / 40)
+    assert m["false_alarms"] == 2 and m["detection_delay_s"] == pytest.approx(0.2)
+    # m = 1 is the per-sample rule
+    np.testing.assert_array_equal(alarm_state(theta, 0.5, 1), theta >= 0.5)
+    with pytest.raises(EvaluationError):
+        alarm_state(theta, 0.5, 0)
+
+
+def test_alarm_state_equals_a_loop_on_random_series() -> None:
+    rng = np.random.default_rng(11)
+    for m in (1, 2, 3, 5):
+        scores = rng.random(500)
+        np.testing.assert_array_equal(alarm_state(scores, 0.4, m), alarm_state_loop(scores, 0.4, m))
