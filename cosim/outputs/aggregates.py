@@ -18,8 +18,10 @@ Counters are exact. Delays are kept in one of two ways:
   each order statistic replaced by its bin's centre (clamped to the maximum), so it is within
   half a bin of the exact value.
 
-Link and (link, delay-bin) counts are sparse (sorted keys and values, merged a block at a time):
-their size is bounded by the links that exist and the delay bins they use, not by frames.
+Link counts are a dense (station × station × slot) array while that is small (its size is
+bounded by the stations, :class:`~cosim.outputs.sparse_sums.LinkCounters`), sparse beyond;
+(link, delay-bin) counts are sparse (sorted keys and values, merged a block at a time): their
+size is bounded by the links that exist and the delay bins they use, not by frames.
 """
 
 from __future__ import annotations
@@ -34,64 +36,18 @@ from channel.protocols import LossCause
 from cosim.net.frames import Frame
 from cosim.outputs.frame_log import PER_RECEIVER
 from cosim.outputs.link_stats import delay_stats
+from cosim.outputs.sparse_sums import LINK_BASE, LinkCounters, SparseSums
 
 BLOCK_ROWS = 65_536
 """Reception rows reduced at once."""
 SLOTS = 16
 """Counter slots per link or distance bin: one per cause value, and :data:`RECEIVED`."""
 RECEIVED = SLOTS - 1
-LINK_BASE = 1 << 16
-"""Link key = sender · LINK_BASE + receiver (station indices below 65 536)."""
 BIN_BITS = 31
 """(link, delay bin) key = link << BIN_BITS | bin."""
 LOSS_CAUSES = tuple(c for c in LossCause if c is not LossCause.NONE)
 EXACT_DELAYS_MAX = 4_000_000
 """Most delays kept for exact percentiles (64 MB); beyond, the histograms take over."""
-
-
-class SparseSums:
-    """A sum (or maximum) per integer key, merged a batch at a time.
-
-    Parameters
-    ----------
-    dtype : dtype
-        Type of the values.
-    reduce : numpy ufunc
-        ``np.add`` (sums) or ``np.maximum`` (maxima).
-    """
-
-    def __init__(self, dtype: Any = np.int64, reduce: Any = np.add) -> None:
-        self.keys = np.empty(0, dtype=np.int64)
-        self.values = np.empty(0, dtype=dtype)
-        self._reduce = reduce
-
-    def add(self, keys: NDArray[np.int64], values: NDArray[Any]) -> None:
-        """Merge ``values`` (shape (m,)) into the entries of ``keys`` (shape (m,))."""
-        if keys.shape[0] == 0:
-            return
-        k, v = reduce_by_key(keys, values.astype(self.values.dtype, copy=False), self._reduce)
-        # Merge by binary search, not by sorting everything again: once the keys seen so far
-        # hold most of a batch's, a batch costs O(m log n), not O(n log n).
-        have = self.keys
-        at = np.searchsorted(have, k)
-        found = at < have.shape[0]
-        found[found] = have[at[found]] == k[found]
-        hit = at[found]
-        self.values[hit] = self._reduce(self.values[hit], v[found])
-        if not found.all():
-            new = ~found
-            self.keys = np.insert(have, at[new], k[new])
-            self.values = np.insert(self.values, at[new], v[new])
-
-
-def reduce_by_key(
-    keys: NDArray[np.int64], values: NDArray[Any], reduce: Any
-) -> tuple[NDArray[np.int64], NDArray[Any]]:
-    """Sorted unique ``keys`` and ``reduce`` of the ``values`` of each."""
-    order = np.argsort(keys, kind="stable")
-    k = keys[order]
-    starts = np.flatnonzero(np.concatenate([[True], k[1:] != k[:-1]]))
-    return k[starts], reduce.reduceat(values[order], starts)
 
 
 class RunAggregates:
@@ -117,7 +73,7 @@ class RunAggregates:
         self.delay_bin_s = float(delay_bin_s)
         self._pending: list[tuple[Any, ...]] = []
         self._pending_rows = 0
-        self._links = SparseSums()
+        self._links = LinkCounters(SLOTS)
         self._distance = np.zeros((0, SLOTS), dtype=np.int64)
         self._distance_sum_m = np.zeros(0)
         self._delays: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []
@@ -167,10 +123,7 @@ class RunAggregates:
         cause = np.asarray(columns["cause"], dtype=np.int64)
         received = ~np.isnan(rx_time)
         link = sender * LINK_BASE + receiver
-        # every row counts under its cause; received rows once more under RECEIVED
-        keys = np.concatenate([link * SLOTS + cause, link[received] * SLOTS + RECEIVED])
-        k, c = np.unique(keys, return_counts=True)
-        self._links.add(k, c)
+        self._links.add(sender, receiver, cause, received)
         distance = np.asarray(columns["distance_m"], dtype=np.float64)
         dist_bin = np.floor(distance / self.distance_bin_m).astype(np.int64)
         if dist_bin.size and dist_bin.max() >= self._distance.shape[0]:
@@ -209,7 +162,7 @@ class RunAggregates:
     def _add_to_histograms(self, got: NDArray[np.int64], delay: NDArray[np.float64]) -> None:
         bins = np.floor(delay / self.delay_bin_s).astype(np.int64)
         k, c = np.unique((got << BIN_BITS) | bins, return_counts=True)
-        self._hist.add(k, c)
+        self._hist.add(k, c, unique_sorted=True)
         self._delay_sum.add(got, delay)
         self._delay_max.add(got, delay)
 
@@ -228,12 +181,7 @@ class RunAggregates:
             Rows per cause value, and received rows in column :data:`RECEIVED`.
         """
         self.finish()
-        keys, values = self._links.keys, self._links.values
-        link_keys, inverse = np.unique(keys // SLOTS, return_inverse=True)
-        counts = np.zeros((link_keys.size, SLOTS), dtype=np.int64)
-        counts[inverse.reshape(-1), keys % SLOTS] = values
-        links = np.stack([link_keys // LINK_BASE, link_keys % LINK_BASE], axis=1)
-        return links, counts
+        return self._links.counts()
 
     def links(self, names: Sequence[str]) -> list[dict[str, Any]]:
         """The ``links`` entries of ``summary.json`` (as :func:`~cosim.outputs.link_stats.

@@ -25,7 +25,7 @@ from numpy.typing import DTypeLike, NDArray
 
 from channel.protocols import LossCause
 from cosim.net.frames import FRAME_COLUMNS, FROM_FRAME, RECEPTION_COLUMNS, Frame
-from cosim.outputs.table_io import MemoryWriter, TableWriter, TeeWriter, read_back
+from cosim.outputs.table_io import MemoryWriter, NullWriter, TableWriter, TeeWriter, read_back
 from cosim.outputs.table_read import iter_table
 
 BLOCK_ROWS = 65_536
@@ -99,6 +99,7 @@ class FrameLog:
             transmissions if transmissions is not None else MemoryWriter()
         )
         self._names_in_file = receptions is not None
+        self._discard_receptions = isinstance(self._rx_writer, NullWriter)
         self._pending: list[tuple[Any, ...]] = []
         self._pending_rows = 0
         self._rows_written = 0
@@ -122,6 +123,9 @@ class FrameLog:
             return
         if self._finished:
             raise RuntimeError("the frame log is finished")
+        if self._discard_receptions:  # outputs.frames = "none": only the count is kept
+            self._rows_written += n
+            return
         self._pending.append((*_FROM_FRAME_GETTER(frame), n, *per_receiver))
         self._pending_rows += n
         if self._pending_rows >= BLOCK_ROWS:

@@ -7,7 +7,8 @@ from collections import defaultdict
 import numpy as np
 import pytest
 
-from cosim.outputs.aggregates import SparseSums, histogram_percentiles
+from cosim.outputs.aggregates import histogram_percentiles
+from cosim.outputs.sparse_sums import SparseSums
 
 QS = tuple(np.linspace(0.0, 100.0, 41))
 
