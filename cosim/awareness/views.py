@@ -117,16 +117,7 @@ class ViewLog:
         source: int,
     ) -> None:
         """Fill the row reserved at ``slot`` (as :meth:`add` would have appended it)."""
-        self._rows[slot] = (
-            observer,
-            observed,
-            result.step,
-            time_s,
-            result.theta,
-            result.discrete_abnormality,
-            result.word,
-            source,
-        )
+        self._rows[slot] = _step_row(observer, observed, time_s, result, source)
 
     def add(
         self,
@@ -137,18 +128,7 @@ class ViewLog:
         source: int,
     ) -> None:
         """Record one filter step's outcome."""
-        self._rows.append(
-            (
-                observer,
-                observed,
-                result.step,
-                time_s,
-                result.theta,
-                result.discrete_abnormality,
-                result.word,
-                source,
-            )
-        )
+        self._rows.append(_step_row(observer, observed, time_s, result, source))
 
     def adopt(self, observer: int, shared: SharedAbnormality, time_s: float) -> None:
         """Record a θ received in an abnormality frame."""
@@ -198,3 +178,23 @@ class ViewLog:
             return {n: np.empty(0, dtype=k) for n, k in zip(names, kinds, strict=True)}
         table = list(zip(*rows, strict=True))
         return {n: np.asarray(c, dtype=k) for n, c, k in zip(names, table, kinds, strict=True)}
+
+
+def _step_row(
+    observer: int,
+    observed: int,
+    time_s: float,
+    result: StepResult | DetectorResult,
+    source: int,
+) -> tuple[Any, ...]:
+    """One filter step's row, in the view log's column order."""
+    return (
+        observer,
+        observed,
+        result.step,
+        time_s,
+        result.theta,
+        result.discrete_abnormality,
+        result.word,
+        source,
+    )
