@@ -550,23 +550,38 @@ class MJPF:
         updated = self._state_raw(w @ post_mean)
         word = int(np.bincount(new_words, weights=w, minlength=nw).argmax())
 
-        cov_id = pos_inv.astype(np.int64)
-        resampled = ess < self.config.resample_threshold * n
-        if resampled:
-            idx = systematic_resample(w, self.rng)
-            new_words, cov_id = new_words.take(idx), cov_id.take(idx)
-            post_mean = post_mean.take(idx, axis=0)
-            w = np.full(n, 1.0 / n)
-            log_w = np.full(n, -np.log(n))
-        self.words, self.means, self.cov_table, self.cov_id = (
-            new_words, post_mean, pu.posterior_pp, cov_id
-        )  # fmt: skip
-        self.weights, self.log_weights = w, log_w
+        resampled = self._commit(
+            new_words, post_mean, pu.posterior_pp, pos_inv.astype(np.int64), w, log_w, ess
+        )
         self._adapt_noise(zn)
         return StepResult(
             self.step_index, self.step_index * self.dt_s, True, predicted, updated, word,
             theta, discrete, ess, bool(resampled), log_pred,
         )  # fmt: skip
+
+    def _commit(
+        self,
+        words: IntArray,
+        means: FloatArray,
+        cov_table: FloatArray,
+        cov_id: IntArray,
+        weights: FloatArray,
+        log_weights: FloatArray,
+        ess: float,
+    ) -> bool:
+        """Take the updated particles (resampled first when the ESS is under the threshold);
+        returns whether they were resampled."""
+        n = words.shape[0]
+        resampled = bool(ess < self.config.resample_threshold * n)
+        if resampled:
+            idx = systematic_resample(weights, self.rng)
+            words, cov_id = words.take(idx), cov_id.take(idx)
+            means = means.take(idx, axis=0)
+            weights = np.full(n, 1.0 / n)
+            log_weights = np.full(n, -np.log(n))
+        self.words, self.means, self.cov_table, self.cov_id = words, means, cov_table, cov_id
+        self.weights, self.log_weights = weights, log_weights
+        return resampled
 
     def particle_position_covs(self) -> FloatArray:
         """Position block of every particle's current covariance, (n, d, d), normalised²."""

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from agents.abnormality import Aggregate, aggregate, hellinger_from_bhattacharyya
 from agents.kalman import LOG_2PI, joseph_position_update, slogdet_stacked, solve_stacked
-from agents.mjpf import MJPF, MJPFConfig, StepResult, systematic_resample
+from agents.mjpf import MJPF, MJPFConfig, StepResult
 
 FloatArray = NDArray[np.float64]
 
@@ -156,20 +156,11 @@ def _step_batch(filters: list[MJPF], zns: list[FloatArray]) -> list[StepResult]:
     out: list[StepResult] = []
     rebuild: list[MJPF] = []
     for b, filt in enumerate(filters):
-        words_b, w_b, log_w_b, post_b = new_words[b], w[b], log_w[b], post_mean[b]
         ess = ess_all[b]
-        cov_id = filt.cov_id.astype(np.int64)
-        resampled = ess < filt.config.resample_threshold * n
-        if resampled:
-            idx = systematic_resample(w_b, filt.rng)
-            words_b, cov_id = words_b.take(idx), cov_id.take(idx)
-            post_b = post_b.take(idx, axis=0)
-            w_b = np.full(n, 1.0 / n)
-            log_w_b = np.full(n, -np.log(n))
-        filt.words, filt.means, filt.cov_table, filt.cov_id = (
-            words_b, post_b, pu.posterior_pp[b], cov_id
+        resampled = filt._commit(
+            new_words[b], post_mean[b], pu.posterior_pp[b], filt.cov_id.astype(np.int64),
+            w[b], log_w[b], ess,
         )  # fmt: skip
-        filt.weights, filt.log_weights = w_b, log_w_b
         if filt._rescale_noise(zn[b]):
             rebuild.append(filt)
         result = StepResult(
